@@ -1,0 +1,233 @@
+"""Typed NMPC configuration: Table II weights, horizon, constraints, SQP settings.
+
+A config is a YAML file validated into frozen pydantic models. Every field carries its
+unit; a bad value raises :class:`~nmpc.exceptions.ConfigError` naming the field, the value
+and what is allowed.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Literal
+
+import yaml
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+
+from .exceptions import ConfigError
+
+#: Folder of the shipped configs (``configs/nmpc`` at the repository root).
+CONFIG_ROOT = Path(__file__).resolve().parent.parent / "configs"
+
+#: Names of the 18 weights of Table II, in the paper's order.
+WEIGHT_NAMES: tuple[str, ...] = (
+    "alpha_cx", "alpha_cy", "alpha_cz", "alpha_theta_r", "alpha_theta_p",
+    "beta_cx", "beta_cy", "beta_cz", "beta_theta_r", "beta_theta_p",
+    "gamma_cx", "gamma_cy", "gamma_cz", "gamma_theta_r", "gamma_theta_p",
+    "delta_dx", "delta_dy", "lambda_xi",
+)
+
+#: Order of the five motion channels of the decision vector (eq. 5).
+CHANNELS: tuple[str, ...] = ("cx", "cy", "cz", "theta_r", "theta_p")
+
+
+class _Frozen(BaseModel):
+    model_config = ConfigDict(frozen=True, extra="forbid")
+
+
+def _range_field(description: str) -> object:
+    return Field(description=description)
+
+
+class Interval(_Frozen):
+    """A closed interval ``[low, high]`` with ``low <= high``."""
+
+    low: float
+    high: float
+
+    @model_validator(mode="before")
+    @classmethod
+    def _from_pair(cls, value: object) -> object:
+        if isinstance(value, (list, tuple)):
+            if len(value) != 2:
+                raise ValueError(f"expected a pair [low, high], got {len(value)} values")
+            return {"low": value[0], "high": value[1]}
+        return value
+
+    @model_validator(mode="after")
+    def _ordered(self) -> "Interval":
+        if not (math.isfinite(self.low) and math.isfinite(self.high)):
+            raise ValueError(f"bounds must be finite, got [{self.low}, {self.high}]")
+        if self.low > self.high:
+            raise ValueError(f"low {self.low} is above high {self.high}")
+        return self
+
+    def as_tuple(self) -> tuple[float, float]:
+        return (self.low, self.high)
+
+
+class ModelConfig(_Frozen):
+    """Physical parameters of the nonlinear IPF model (eq. 1)."""
+
+    mass: float = Field(31.46, gt=0.0, description="robot mass m, kg")
+    gravity: float = Field(9.81, gt=0.0, description="gravitational acceleration g, m/s^2")
+    inertia_x: float = Field(0.3146, gt=0.0, description="flywheel inertia I_x about the roll axis, kg m^2")
+    inertia_y: float = Field(0.3146, gt=0.0, description="flywheel inertia I_y about the pitch axis, kg m^2")
+    com_height: float = Field(0.4668, gt=0.05, lt=2.0, description="nominal pendulum height h_c_ref, m")
+
+    @property
+    def omega(self) -> float:
+        """Nominal natural frequency omega_0 = sqrt(g / h_c_ref), 1/s (eq. 7)."""
+        return math.sqrt(self.gravity / self.com_height)
+
+
+class HorizonConfig(_Frozen):
+    """Prediction grid of eq. 2-3."""
+
+    dt: float = Field(0.1, gt=0.0, le=1.0, description="sampling period Delta t, s")
+    n_samples: int = Field(10, ge=2, le=100, description="horizon length N_h, samples")
+
+    @property
+    def duration(self) -> float:
+        """Horizon length N_h * dt, s."""
+        return self.n_samples * self.dt
+
+
+class Weights(_Frozen):
+    """The 18 cost weights of eq. 4 (Table II)."""
+
+    alpha_cx: float = Field(gt=0.0, description="CoM x position tracking, 1/m^2")
+    alpha_cy: float = Field(gt=0.0, description="CoM y position tracking, 1/m^2")
+    alpha_cz: float = Field(gt=0.0, description="CoM height tracking, 1/m^2")
+    alpha_theta_r: float = Field(gt=0.0, description="body roll tracking, 1/rad^2")
+    alpha_theta_p: float = Field(gt=0.0, description="body pitch tracking, 1/rad^2")
+    beta_cx: float = Field(ge=0.0, description="CoM x velocity, s^2/m^2")
+    beta_cy: float = Field(ge=0.0, description="CoM y velocity, s^2/m^2")
+    beta_cz: float = Field(ge=0.0, description="CoM z velocity, s^2/m^2")
+    beta_theta_r: float = Field(ge=0.0, description="roll rate, s^2/rad^2")
+    beta_theta_p: float = Field(ge=0.0, description="pitch rate, s^2/rad^2")
+    gamma_cx: float = Field(gt=0.0, description="CoM x acceleration, s^4/m^2")
+    gamma_cy: float = Field(gt=0.0, description="CoM y acceleration, s^4/m^2")
+    gamma_cz: float = Field(gt=0.0, description="CoM z acceleration, s^4/m^2")
+    gamma_theta_r: float = Field(gt=0.0, description="roll acceleration, s^4/rad^2")
+    gamma_theta_p: float = Field(gt=0.0, description="pitch acceleration, s^4/rad^2")
+    delta_dx: float = Field(gt=0.0, description="foothold x tracking, 1/m^2")
+    delta_dy: float = Field(gt=0.0, description="foothold y tracking, 1/m^2")
+    lambda_xi: float = Field(gt=0.0, description="CoP slack, 1/m^2")
+
+    def as_dict(self) -> dict[str, float]:
+        return {name: float(getattr(self, name)) for name in WEIGHT_NAMES}
+
+    def scaled(self, factors: dict[str, float]) -> "Weights":
+        """Weights multiplied by ``factors`` (missing names keep their value)."""
+        unknown = set(factors) - set(WEIGHT_NAMES)
+        if unknown:
+            raise ConfigError(f"unknown weight names {sorted(unknown)}; allowed: {list(WEIGHT_NAMES)}")
+        values = self.as_dict()
+        for name, factor in factors.items():
+            if not (math.isfinite(factor) and factor > 0.0):
+                raise ConfigError(f"weight factor for {name!r} must be finite and > 0, got {factor}")
+            values[name] *= factor
+        return Weights(**values)
+
+
+class CopConfig(_Frozen):
+    """CoP constraints of eq. 9 (soft) or their hard version (slacks fixed at 0)."""
+
+    x: Interval = Field(description="CoP bounds about the ankle along x, m; point feet: [0, 0]")
+    y: Interval = Field(description="CoP bounds about the ankle along y, m; point feet: [0, 0]")
+    soft: bool = Field(True, description="soft constraints with the 4 slacks (eq. 9); false = hard CoP")
+    max_slack: float = Field(1.0, gt=0.0, description="magnitude bound on each slack, m (numerical safeguard)")
+
+
+class LimitsConfig(_Frozen):
+    """Physical limits ("other physical limitations", from arXiv 1902.06770)."""
+
+    step_x: Interval = Field(description="foothold x relative to the previous foothold, m")
+    step_y_first: Interval = Field(
+        description="first foothold y away from the stance foot (positive = away), m"
+    )
+    step_y_later: Interval = Field(description="later footholds y away from the previous one, m")
+    com_height_band: float = Field(0.1, gt=0.0, description="|c_z - c_z_ref| bound, m")
+    roll: Interval = Field(description="body roll theta_r on a left stance (mirrored on a right stance), rad")
+    pitch: Interval = Field(description="body pitch theta_p, rad")
+    torque_x: Interval = Field(description="hip torque I_x thdd_r on a left stance (mirrored on right), N m")
+    torque_y: Interval = Field(description="hip torque I_y thdd_p, N m")
+    landing_speed_x: Interval = Field(description="rate of change of the planned landing point along x, m/s")
+    landing_speed_y: Interval = Field(description="rate of change of the planned landing point along y, m/s")
+    vertical_acc_margin: float = Field(
+        1.0, gt=0.0, description="cdd_z >= -g + margin keeps the leg force positive, m/s^2"
+    )
+
+
+class SQPConfig(_Frozen):
+    """SQP settings (Sec. IV-C, eq. 12)."""
+
+    max_iterations: int = Field(3, ge=1, le=100, description="N_s, maximum SQP iterations per solve")
+    tolerance: float = Field(1e-8, gt=0.0, description="epsilon of eq. 12, in the units of each block")
+    termination: Literal["min", "max"] = Field(
+        "min", description="eq. 12 uses min over blocks of max |dX|; 'max' is the stricter rule"
+    )
+    backend: str = Field("daqp", description="qpsolvers backend name")
+    scale: bool = Field(True, description="Jacobi-scale variables and normalise constraint rows")
+
+
+class NMPCConfig(_Frozen):
+    """Complete NMPC configuration."""
+
+    name: str = Field("custom", description="config name")
+    model: ModelConfig = ModelConfig()
+    horizon: HorizonConfig = HorizonConfig()
+    weights: Weights
+    cop: CopConfig
+    limits: LimitsConfig
+    sqp: SQPConfig = SQPConfig()
+
+    def with_weights(self, weights: Weights) -> "NMPCConfig":
+        return self.model_copy(update={"weights": weights})
+
+    def with_sqp(self, **changes: object) -> "NMPCConfig":
+        return self.model_copy(update={"sqp": SQPConfig(**{**self.sqp.model_dump(), **changes})})
+
+    def with_cop(self, **changes: object) -> "NMPCConfig":
+        return self.model_copy(update={"cop": CopConfig(**{**self.cop.model_dump(), **changes})})
+
+
+def format_validation_error(error: ValidationError, source: str) -> str:
+    """One line per problem: the dotted field path, the value and pydantic's reason."""
+    lines = [f"invalid config {source}:"]
+    for item in error.errors():
+        path = ".".join(str(p) for p in item["loc"]) or "<root>"
+        value = item.get("input")
+        lines.append(f"  {path} = {value!r}: {item['msg']}")
+    return "\n".join(lines)
+
+
+def resolve_config_path(name_or_path: str | Path, kind: str) -> Path:
+    """Resolve a shipped config name (``configs/<kind>/<name>.yaml``) or a file path."""
+    path = Path(name_or_path)
+    if path.suffix in (".yaml", ".yml") and path.exists():
+        return path
+    shipped = CONFIG_ROOT / kind / f"{name_or_path}.yaml"
+    if shipped.exists():
+        return shipped
+    available = sorted(p.stem for p in (CONFIG_ROOT / kind).glob("*.yaml"))
+    raise ConfigError(f"{kind} config {str(name_or_path)!r} is neither a file nor one of {available}")
+
+
+def parse_nmpc_config(data: dict, source: str = "<dict>") -> NMPCConfig:
+    """Validate a mapping into an :class:`NMPCConfig`."""
+    if not isinstance(data, dict):
+        raise ConfigError(f"invalid config {source}: expected a mapping, got {type(data).__name__}")
+    try:
+        return NMPCConfig(**data)
+    except ValidationError as e:
+        raise ConfigError(format_validation_error(e, source)) from e
+
+
+def load_nmpc_config(name_or_path: str | Path) -> NMPCConfig:
+    """Load ``configs/nmpc/<name>.yaml`` or a YAML path into a validated config."""
+    path = resolve_config_path(name_or_path, "nmpc")
+    with open(path) as f:
+        data = yaml.safe_load(f)
+    return parse_nmpc_config(data, str(path))

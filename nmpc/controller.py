@@ -1,0 +1,166 @@
+"""The NMPC as a stateful controller: warm start, structure caching, fallback on failure."""
+
+from __future__ import annotations
+
+import time as _time
+
+import numpy as np
+
+from .config import NMPCConfig
+from .exceptions import ConfigError, InvalidStateError
+from .gait import GaitConfig, GaitState, gait_state, n_future_footholds
+from .model import IPFState, cop_from_motion
+from .mpc_problem import DecisionLayout, MPCProblem, ProblemStructure, build_problem, build_structure, cost_hessian
+from .mpc_qp import QPScaling, check_backend, qp_scaling
+from .plan import Plan
+from .prediction import PredictionMatrices
+from .sqp import solve_sqp
+
+
+class NMPC:
+    """The paper's NMPC on the nonlinear IPF model.
+
+    Args:
+        config: validated NMPC configuration (weights, limits, SQP settings).
+        gait: the walking task (step duration, length, width, terrain heights).
+        replan_period: time between two solves, s (bounds the change of the landing point
+            and the warm-start shift); at most ``config.horizon.dt``.
+
+    ``solve(state, gait_state, t)`` never raises on a failed QP: the plan reports it, and
+    when the first QP of a solve fails the previous plan shifted in time is returned with
+    ``fallback=True``. Failures are counted in :attr:`qp_failures`.
+    """
+
+    def __init__(self, config: NMPCConfig, gait: GaitConfig, replan_period: float | None = None) -> None:
+        self.config = config
+        self.gait = gait
+        dt = config.horizon.dt
+        self.replan_period = dt if replan_period is None else float(replan_period)
+        if not (0.0 < self.replan_period <= dt + 1e-12):
+            raise ConfigError(f"replan_period = {replan_period} s must be in (0, horizon.dt = {dt}] s")
+        if gait.step_duration > config.horizon.duration + 1e-12:
+            raise ConfigError(
+                f"gait.step_duration = {gait.step_duration} s exceeds the horizon "
+                f"N_h dt = {config.horizon.duration} s; the DCM constraint needs the step end inside it"
+            )
+        self.backend = check_backend(config.sqp.backend)
+        self.n_f = n_future_footholds(config.horizon.duration, gait.step_duration)
+        self.layout = DecisionLayout(config.horizon.n_samples, self.n_f)
+        self.pred = PredictionMatrices.build(dt, config.horizon.n_samples)
+        self.H = cost_hessian(config, self.layout, self.pred)
+        self._structures: dict[tuple[int, int], tuple[ProblemStructure, QPScaling | None]] = {}
+        self.previous: Plan | None = None
+        self.qp_failures = 0
+        self.fallbacks = 0
+        self.n_solves = 0
+
+    # ------------------------------------------------------------------------------------
+    def reset(self) -> None:
+        """Forget the previous plan and the counters."""
+        self.previous = None
+        self.qp_failures = 0
+        self.fallbacks = 0
+        self.n_solves = 0
+
+    def set_weights(self, weights) -> None:
+        """Replace the cost weights (e.g. a scheduled log-weight adjustment) keeping the warm start."""
+        self.config = self.config.with_weights(weights)
+        self.H = cost_hessian(self.config, self.layout, self.pred)
+        self._structures = {k: (s, None) for k, (s, _) in self._structures.items()}
+
+    def gait_state(self, time_in_gait: float, support: np.ndarray, step_index: int | None = None) -> GaitState:
+        """The gait state for this controller's horizon (helper for simulations)."""
+        return gait_state(self.gait, time_in_gait, support, self.n_f, self.config.model.com_height, step_index)
+
+    def _structure(self, gs: GaitState) -> tuple[ProblemStructure, QPScaling | None]:
+        key = (int(round(gs.time_remaining * 1e6)), gs.side)
+        if key not in self._structures:
+            self._structures[key] = (build_structure(self.config, self.gait, gs.time_remaining, gs.side, self.pred), None)
+        return self._structures[key]
+
+    # ------------------------------------------------------------------------------------
+    def _warm_start(self, gs: GaitState, t: float) -> tuple[np.ndarray, np.ndarray | None, np.ndarray | None]:
+        """Shifted previous plan: (X0, planned footholds for the references, previous landing)."""
+        lay = self.layout
+        X0 = np.zeros(lay.n_total)
+        refs = gs.foothold_refs[: self.n_f]
+        X0[lay.foothold(0)] = refs[:, 0]
+        X0[lay.foothold(1)] = refs[:, 1]
+        X0[lay.foothold(2)] = refs[:, 2]
+        prev = self.previous
+        if prev is None:
+            return X0, None, None
+        shift = int(round((t - prev.time) / self.config.horizon.dt))
+        idx = np.minimum(np.arange(lay.n_h) + max(shift, 0), lay.n_h - 1)
+        X0[: 5 * lay.n_h] = prev.inputs[idx].T.reshape(-1)
+        step_shift = gs.step_index - prev.step_index
+        footholds = refs.copy()
+        if 0 <= step_shift < self.n_f:
+            keep = self.n_f - step_shift
+            footholds[:keep, :2] = prev.footholds[step_shift:, :2]
+        X0[lay.foothold(0)] = footholds[:, 0]
+        X0[lay.foothold(1)] = footholds[:, 1]
+        X0[lay.slack] = prev.slacks
+        landing = footholds[0].copy() if 0 <= step_shift < self.n_f else None
+        return X0, footholds, landing
+
+    def solve(self, state: IPFState, gs: GaitState, t: float = 0.0) -> Plan:
+        """One NMPC solve from the measured ``state`` at time ``t``."""
+        if not isinstance(state, IPFState):
+            raise InvalidStateError(f"state must be an IPFState, got {type(state).__name__}")
+        if not np.all(np.isfinite(gs.support)):
+            raise InvalidStateError(f"gait state field 'support' is not finite: {gs.support.tolist()}")
+        start = _time.perf_counter()
+        structure, scaling = self._structure(gs)
+        X0, footholds, landing = self._warm_start(gs, t)
+        problem = build_problem(self.config, self.gait, structure, self.H, self.pred, state, gs,
+                                footholds, landing, self.replan_period)
+        if scaling is None:
+            scaling = qp_scaling(problem, self.config.sqp.scale)
+            self._structures[(int(round(gs.time_remaining * 1e6)), gs.side)] = (structure, scaling)
+        sqp = self.config.sqp
+        result = solve_sqp(problem, X0, scaling, sqp.max_iterations, sqp.tolerance, sqp.termination,
+                           self.backend, sqp.scale)
+        fallback = result.status == "failed" and result.iterations == 0
+        X = result.X
+        if fallback:
+            self.fallbacks += 1
+        self.qp_failures += result.failures
+        self.n_solves += 1
+        elapsed_ms = (_time.perf_counter() - start) * 1e3
+        plan = self._make_plan(problem, X, t, result.iterations, result.termination, result.status,
+                               result.failures, fallback, elapsed_ms)
+        self.previous = plan
+        return plan
+
+    def _make_plan(self, problem: MPCProblem, X: np.ndarray, t: float, iterations: int, termination: float,
+                   status: str, failures: int, fallback: bool, elapsed_ms: float) -> Plan:
+        lay = self.layout
+        pred = self.pred
+        st = problem.structure
+        state = problem.state
+        xhat = np.column_stack([state.channel(c) for c in range(5)])
+        U = X[: 5 * lay.n_h].reshape(5, lay.n_h).T  # (N_h, 5)
+        pos = pred.P_ps @ xhat + pred.P_pu @ U
+        vel = pred.P_vs @ xhat + pred.P_vu @ U
+        start_pos = pred.S_ps @ xhat + pred.S_pu @ U
+        footholds = np.column_stack([X[lay.foothold(a)] for a in range(3)])
+        support = problem.gait_state.support
+        cop_support = st.e_start[:, None] * support[None, :] + st.E_start @ footholds
+        m = self.config.model
+        cop = cop_from_motion(start_pos[:, :3], U[:, :3], U[:, 3:], cop_support[:, 2], m.mass, m.gravity,
+                              (m.inertia_x, m.inertia_y))
+        ps, pu, vs, vu = st.dcm_rows
+        dcm = np.array([
+            (ps + vs / m.omega) @ xhat[:, a] + (pu + vu / m.omega) @ U[:, a] - footholds[0, a] for a in (0, 1)
+        ])
+        return Plan(
+            time=t, step_index=problem.gait_state.step_index, state=state, X=X, layout=lay,
+            dt=self.config.horizon.dt, com_pos=pos[:, :3], com_vel=vel[:, :3], com_acc=U[:, :3],
+            angles=pos[:, 3:], angle_acc=U[:, 3:], footholds=footholds, cop=cop, cop_support=cop_support,
+            slacks=X[lay.slack].copy(), dcm_offset=dcm, dcm_bounds=problem.dcm_bounds,
+            com_ref=problem.com_ref, foothold_refs=problem.foothold_refs,
+            time_remaining=problem.gait_state.time_remaining, sqp_iterations=iterations,
+            termination=termination, qp_status=status, qp_failures=failures, fallback=fallback,
+            solve_time_ms=elapsed_ms, cost=problem.cost(X),
+        )

@@ -1,0 +1,74 @@
+"""The nonlinear Inverted Pendulum plus Flywheel (IPF) model (eq. 1).
+
+.. math::
+
+    p_x = c_x - \\frac{c_z - d_z}{g + \\ddot c_z} \\ddot c_x - \\frac{I_y \\ddot\\theta_p}{m (g + \\ddot c_z)}
+
+    p_y = c_y - \\frac{c_z - d_z}{g + \\ddot c_z} \\ddot c_y + \\frac{I_x \\ddot\\theta_r}{m (g + \\ddot c_z)}
+
+and its inverse: the horizontal CoM acceleration produced by a given CoP.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .exceptions import InvalidStateError
+
+
+@dataclass(frozen=True)
+class IPFState:
+    """Measured state of the IPF: CoM position/velocity, body angles/rates (world frame).
+
+    Attributes:
+        com: CoM position [c_x, c_y, c_z], m.
+        com_vel: CoM velocity, m/s.
+        angles: body angles [theta_r, theta_p], rad.
+        angle_rates: body angular rates, rad/s.
+    """
+
+    com: np.ndarray
+    com_vel: np.ndarray
+    angles: np.ndarray
+    angle_rates: np.ndarray
+
+    def __post_init__(self) -> None:
+        for name, size in (("com", 3), ("com_vel", 3), ("angles", 2), ("angle_rates", 2)):
+            value = np.asarray(getattr(self, name), dtype=float)
+            if value.shape != (size,):
+                raise InvalidStateError(f"state field {name!r} has shape {value.shape}, expected ({size},)")
+            if not np.all(np.isfinite(value)):
+                raise InvalidStateError(f"state field {name!r} is not finite: {value.tolist()}")
+            object.__setattr__(self, name, value)
+
+    def channel(self, index: int) -> np.ndarray:
+        """[position, velocity] of channel ``index`` in (c_x, c_y, c_z, theta_r, theta_p)."""
+        if index < 3:
+            return np.array([self.com[index], self.com_vel[index]])
+        return np.array([self.angles[index - 3], self.angle_rates[index - 3]])
+
+
+def cop_from_motion(com: np.ndarray, com_acc: np.ndarray, angle_acc: np.ndarray, support_z: np.ndarray,
+                    mass: float, gravity: float, inertia: tuple[float, float]) -> np.ndarray:
+    """CoP [p_x, p_y] of eq. 1; inputs may carry a leading batch dimension."""
+    com = np.asarray(com, dtype=float)
+    com_acc = np.asarray(com_acc, dtype=float)
+    angle_acc = np.asarray(angle_acc, dtype=float)
+    gz = gravity + com_acc[..., 2]
+    h = com[..., 2] - support_z
+    px = com[..., 0] - h / gz * com_acc[..., 0] - inertia[1] * angle_acc[..., 1] / (mass * gz)
+    py = com[..., 1] - h / gz * com_acc[..., 1] + inertia[0] * angle_acc[..., 0] / (mass * gz)
+    return np.stack([px, py], axis=-1)
+
+
+def horizontal_acc_from_cop(com: np.ndarray, cop: np.ndarray, vertical_acc: float, angle_acc: np.ndarray,
+                            support_z: float, mass: float, gravity: float,
+                            inertia: tuple[float, float]) -> np.ndarray:
+    """Inverse of eq. 1: [cdd_x, cdd_y] produced by the CoP ``cop`` (no external force)."""
+    gz = gravity + vertical_acc
+    h = com[2] - support_z
+    ax = (gz * (com[0] - cop[0]) - inertia[1] * angle_acc[1] / mass) / h
+    ay = (gz * (com[1] - cop[1]) + inertia[0] * angle_acc[0] / mass) / h
+    return np.array([ax, ay])

@@ -1,0 +1,444 @@
+"""What the NMPC solves at one instant: the QCQP of the Appendix (eq. 13).
+
+Decision vector (eq. 5), ``N_t = 5 N_h + 3 N_f + 4``::
+
+    X = [cdd_x(N_h); cdd_y(N_h); cdd_z(N_h); thdd_r(N_h); thdd_p(N_h);
+         d_x(N_f); d_y(N_f); d_z(N_f); xi_xl, xi_xu, xi_yl, xi_yu]
+
+Cost (eq. 4) ``0.5 X^T H X + g^T X``; linear constraints ``lo <= A X <= hi``; variable
+bounds ``lb <= X <= ub`` (``lb == ub`` pins a variable: the foothold heights, and the slacks
+of the hard-CoP variant); and the soft CoP constraints (eq. 9, 17-18), one per interval,
+axis and side, each a bilinear function of X kept ``<= 0``:
+
+    s [ L(X) B(X) - C(X) E(X) + F(X) ] <= 0,
+    L = c_a - d_a - (p_bound + xi),  B = g + cdd_z,  C = c_z - d_z,  E = cdd_a,
+    F = -I_y thdd_p / m (x axis) or +I_x thdd_r / m (y axis),
+
+with ``s = +1`` for the upper bound and ``-1`` for the lower one: eq. 17 divided by ``m``.
+**Pairing**: the CoP of interval ``i`` (``i = 0 .. N_h - 1``) uses the CoM position at the
+*start* of the interval and the acceleration applied over it, so the first constraint
+binds the input applied now; the foothold is the support at that start time.
+
+The parts of the problem that depend only on the timing (time left in the step, side)
+are a :class:`ProblemStructure`, cached; each tick only fills in the constant vectors.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .config import NMPCConfig
+from .gait import GaitConfig, GaitState, dcm_offset_bounds_x, dcm_offset_bounds_y, n_future_footholds
+from .model import IPFState
+from .prediction import PredictionMatrices
+from .references import horizontal_com_reference, step_index_of_times
+
+#: Names of the slack variables, in the order of the decision vector.
+SLACK_NAMES: tuple[str, ...] = ("xi_xl", "xi_xu", "xi_yl", "xi_yu")
+#: Magnitude bound for variables the paper leaves unbounded (a numerical safeguard).
+_BIG_ACC = 1.0e3  # m/s^2 or rad/s^2
+_BIG_POS = 1.0e3  # m
+
+
+@dataclass(frozen=True)
+class DecisionLayout:
+    """Index map of the decision vector (eq. 5)."""
+
+    n_h: int
+    n_f: int
+
+    @property
+    def n_total(self) -> int:
+        return 5 * self.n_h + 3 * self.n_f + 4
+
+    def acc(self, channel: int) -> slice:
+        """Accelerations of channel 0..4 (c_x, c_y, c_z, theta_r, theta_p)."""
+        return slice(channel * self.n_h, (channel + 1) * self.n_h)
+
+    def foothold(self, axis: int) -> slice:
+        """Footholds along axis 0..2 (x, y, z)."""
+        start = 5 * self.n_h + axis * self.n_f
+        return slice(start, start + self.n_f)
+
+    @property
+    def slack(self) -> slice:
+        start = 5 * self.n_h + 3 * self.n_f
+        return slice(start, start + 4)
+
+    @property
+    def blocks(self) -> tuple[slice, ...]:
+        """The 8 blocks of eq. 12: five acceleration channels and three foothold axes."""
+        return tuple(self.acc(c) for c in range(5)) + tuple(self.foothold(a) for a in range(3))
+
+
+@dataclass(frozen=True)
+class CopConstraints:
+    """The 4 N_h bilinear CoP constraints ``q(X) <= 0`` (see module docstring)."""
+
+    LA: np.ndarray
+    l0: np.ndarray
+    BA: np.ndarray
+    b0: np.ndarray
+    CA: np.ndarray
+    c0: np.ndarray
+    EA: np.ndarray
+    FA: np.ndarray
+    sign: np.ndarray
+
+    def values(self, X: np.ndarray) -> np.ndarray:
+        """q(X), shape (4 N_h,)."""
+        L = self.LA @ X + self.l0
+        B = self.BA @ X + self.b0
+        C = self.CA @ X + self.c0
+        E = self.EA @ X
+        return self.sign * (L * B - C * E + self.FA @ X)
+
+    def values_and_jacobian(self, X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """q(X) and its Jacobian dq/dX, shape (4 N_h, N_t)."""
+        L = self.LA @ X + self.l0
+        B = self.BA @ X + self.b0
+        C = self.CA @ X + self.c0
+        E = self.EA @ X
+        q = self.sign * (L * B - C * E + self.FA @ X)
+        J = B[:, None] * self.LA + L[:, None] * self.BA - E[:, None] * self.CA - C[:, None] * self.EA + self.FA
+        return q, self.sign[:, None] * J
+
+    def quadratic_form(self, row: int) -> tuple[np.ndarray, np.ndarray, float]:
+        """``(V, v, sigma)`` with ``q_row(X) = X^T V X + v^T X + sigma`` (eq. 13, V symmetric)."""
+        s = self.sign[row]
+        la, ba, ca, ea, fa = self.LA[row], self.BA[row], self.CA[row], self.EA[row], self.FA[row]
+        M = np.outer(la, ba) - np.outer(ca, ea)
+        V = s * 0.5 * (M + M.T)
+        v = s * (self.b0[row] * la + self.l0[row] * ba - self.c0[row] * ea + fa)
+        sigma = s * self.l0[row] * self.b0[row]
+        return V, v, float(sigma)
+
+
+@dataclass(frozen=True)
+class ProblemStructure:
+    """Timing-dependent, state-independent parts of the problem (cached per timing)."""
+
+    layout: DecisionLayout
+    time_remaining: float
+    side: int
+    steps_start: np.ndarray  # step index at the start of each interval
+    steps_end: np.ndarray  # step index at the end of each interval
+    E_start: np.ndarray  # (N_h, N_f) foothold mapping at interval starts (eq. 15)
+    e_start: np.ndarray  # (N_h,) current-support mapping at interval starts
+    E_end: np.ndarray
+    e_end: np.ndarray
+    dcm_rows: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]
+    A_lin: np.ndarray  # (n_lin, N_t)
+    lin_state_x: np.ndarray  # (n_lin, 2): state coefficient of each row on its channel
+    lin_channel: np.ndarray  # (n_lin,) channel index of that state coefficient (-1: none)
+    lin_bounds: np.ndarray  # (n_lin, 2) structural bounds (before state / refs)
+    lin_names: tuple[str, ...]
+    cop_X: tuple[np.ndarray, ...]  # LA, BA, CA, EA, FA
+    cop_sign: np.ndarray
+    acc_lb: np.ndarray  # (N_t,) structural lower bounds
+    acc_ub: np.ndarray
+
+
+def build_structure(config: NMPCConfig, gait: GaitConfig, time_remaining: float, side: int,
+                    pred: PredictionMatrices) -> ProblemStructure:
+    """Assemble the cached structure for one (time remaining, side) pair."""
+    n_h, dt = config.horizon.n_samples, config.horizon.dt
+    n_f = n_future_footholds(config.horizon.duration, gait.step_duration)
+    lay = DecisionLayout(n_h, n_f)
+    n_t = lay.n_total
+    T = gait.step_duration
+    m, I_x, I_y = config.model.mass, config.model.inertia_x, config.model.inertia_y
+    omega = config.model.omega
+
+    t_start = np.arange(n_h) * dt
+    t_end = t_start + dt
+    steps_start = step_index_of_times(t_start, time_remaining, T)
+    steps_end = step_index_of_times(t_end, time_remaining, T)
+
+    def mapping(steps: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        E = np.zeros((n_h, n_f))
+        rows = np.nonzero(steps > 0)[0]
+        E[rows, np.minimum(steps[rows], n_f) - 1] = 1.0
+        return E, (steps == 0).astype(float)
+
+    E_start, e_start = mapping(steps_start)
+    E_end, e_end = mapping(steps_end)
+    sides_end = side * np.where(steps_end % 2 == 0, 1, -1)
+    sides_start = side * np.where(steps_start % 2 == 0, 1, -1)
+
+    # ---- linear constraints lo <= A X + (state term) <= hi --------------------------------
+    rows: list[np.ndarray] = []
+    state_x: list[np.ndarray] = []
+    channel: list[int] = []
+    bounds: list[tuple[float, float]] = []
+    names: list[str] = []
+    lim = config.limits
+
+    def add(row: np.ndarray, sx: np.ndarray | None, ch: int, lo: float, hi: float, name: str) -> None:
+        rows.append(row)
+        state_x.append(np.zeros(2) if sx is None else sx)
+        channel.append(ch)
+        bounds.append((lo, hi))
+        names.append(name)
+
+    for i in range(n_h):  # CoM height band around its reference (bounds added per tick)
+        r = np.zeros(n_t)
+        r[lay.acc(2)] = pred.P_pu[i]
+        add(r, pred.P_ps[i], 2, -lim.com_height_band, lim.com_height_band, f"height[{i}]")
+    for i in range(n_h):  # body roll, mirrored on a right stance
+        r = np.zeros(n_t)
+        r[lay.acc(3)] = pred.P_pu[i]
+        lo, hi = lim.roll.as_tuple() if sides_end[i] > 0 else (-lim.roll.high, -lim.roll.low)
+        add(r, pred.P_ps[i], 3, lo, hi, f"roll[{i}]")
+    for i in range(n_h):
+        r = np.zeros(n_t)
+        r[lay.acc(4)] = pred.P_pu[i]
+        add(r, pred.P_ps[i], 4, lim.pitch.low, lim.pitch.high, f"pitch[{i}]")
+
+    # DCM offset at the end of the current step (eq. 10-11): c + cdot / omega - d_1
+    ps, pu, vs, vu = pred.rows_at_time(time_remaining)
+    step_x = lim.step_x.as_tuple()
+    bx = dcm_offset_bounds_x(step_x, omega, T)
+    by = dcm_offset_bounds_y(lim.step_y_later.as_tuple(), omega, T, side)
+    for axis, b in ((0, bx), (1, by)):
+        r = np.zeros(n_t)
+        r[lay.acc(axis)] = pu + vu / omega
+        r[lay.foothold(axis).start] = -1.0
+        add(r, ps + vs / omega, axis, b[0], b[1], f"dcm_{'xy'[axis]}")
+
+    # footholds relative to the previous one (support for the first)
+    for j in range(n_f):
+        r = np.zeros(n_t)
+        r[lay.foothold(0).start + j] = 1.0
+        if j > 0:
+            r[lay.foothold(0).start + j - 1] = -1.0
+        add(r, None, -1, step_x[0], step_x[1], f"step_x[{j}]")
+    for j in range(n_f):
+        side_prev = side * (1 if j % 2 == 0 else -1)  # stance side of the step before foothold j
+        r = np.zeros(n_t)
+        r[lay.foothold(1).start + j] = -side_prev
+        if j > 0:
+            r[lay.foothold(1).start + j - 1] = side_prev
+        wy = lim.step_y_first if j == 0 else lim.step_y_later
+        add(r, None, -1, wy.low, wy.high, f"step_y[{j}]")
+
+    A_lin = np.array(rows)
+    # ---- CoP constraints (eq. 17) -----------------------------------------------------------
+    nq = 4 * n_h
+    LA = np.zeros((nq, n_t))
+    BA = np.zeros((nq, n_t))
+    CA = np.zeros((nq, n_t))
+    EA = np.zeros((nq, n_t))
+    FA = np.zeros((nq, n_t))
+    sign = np.zeros(nq)
+    slack_index = {"xu": 1, "xl": 0, "yu": 3, "yl": 2}
+    k = 0
+    for axis in (0, 1):
+        for upper in (True, False):
+            xi = lay.slack.start + slack_index[("x" if axis == 0 else "y") + ("u" if upper else "l")]
+            for i in range(n_h):
+                LA[k, lay.acc(axis)] = pred.S_pu[i]
+                LA[k, lay.foothold(axis)] = -E_start[i]
+                LA[k, xi] = -1.0
+                BA[k, lay.acc(2).start + i] = 1.0
+                CA[k, lay.acc(2)] = pred.S_pu[i]
+                CA[k, lay.foothold(2)] = -E_start[i]
+                EA[k, lay.acc(axis).start + i] = 1.0
+                if axis == 0:
+                    FA[k, lay.acc(4).start + i] = -I_y / m
+                else:
+                    FA[k, lay.acc(3).start + i] = I_x / m
+                sign[k] = 1.0 if upper else -1.0
+                k += 1
+
+    # ---- structural variable bounds --------------------------------------------------------
+    lb = np.full(n_t, -_BIG_POS)
+    ub = np.full(n_t, _BIG_POS)
+    for c in range(5):
+        lb[lay.acc(c)] = -_BIG_ACC
+        ub[lay.acc(c)] = _BIG_ACC
+    lb[lay.acc(2)] = -config.model.gravity + lim.vertical_acc_margin
+    tx = np.where(sides_start > 0, lim.torque_x.low, -lim.torque_x.high) / I_x
+    txh = np.where(sides_start > 0, lim.torque_x.high, -lim.torque_x.low) / I_x
+    lb[lay.acc(3)], ub[lay.acc(3)] = tx, txh
+    lb[lay.acc(4)], ub[lay.acc(4)] = lim.torque_y.low / I_y, lim.torque_y.high / I_y
+    smax = config.cop.max_slack if config.cop.soft else 0.0
+    lb[lay.slack] = [-smax, 0.0, -smax, 0.0]
+    ub[lay.slack] = [0.0, smax, 0.0, smax]
+
+    for a in (A_lin, LA, BA, CA, EA, FA, lb, ub):
+        a.setflags(write=False)
+    return ProblemStructure(
+        layout=lay, time_remaining=time_remaining, side=side,
+        steps_start=steps_start, steps_end=steps_end, E_start=E_start, e_start=e_start,
+        E_end=E_end, e_end=e_end, dcm_rows=(ps, pu, vs, vu), A_lin=A_lin,
+        lin_state_x=np.array(state_x), lin_channel=np.array(channel), lin_bounds=np.array(bounds),
+        lin_names=tuple(names), cop_X=(LA, BA, CA, EA, FA), cop_sign=sign, acc_lb=lb, acc_ub=ub,
+    )
+
+
+def cost_hessian(config: NMPCConfig, layout: DecisionLayout, pred: PredictionMatrices) -> np.ndarray:
+    """H of eq. 4: per channel ``alpha P_pu^T P_pu + beta P_vu^T P_vu + gamma I``.
+
+    The foothold heights carry no weight in Table II (they are pinned to the terrain) and
+    get none here.
+    """
+    w = config.weights
+    H = np.zeros((layout.n_total, layout.n_total))
+    PtP = pred.P_pu.T @ pred.P_pu
+    VtV = pred.P_vu.T @ pred.P_vu
+    eye = np.eye(layout.n_h)
+    for c, name in enumerate(("cx", "cy", "cz", "theta_r", "theta_p")):
+        s = layout.acc(c)
+        H[s, s] = getattr(w, f"alpha_{name}") * PtP + getattr(w, f"beta_{name}") * VtV + getattr(w, f"gamma_{name}") * eye
+    for axis, weight in ((0, w.delta_dx), (1, w.delta_dy)):
+        s = layout.foothold(axis)
+        H[s, s] = weight * np.eye(layout.n_f)
+    s = layout.slack
+    H[s, s] = w.lambda_xi * np.eye(4)
+    return H
+
+
+@dataclass
+class MPCProblem:
+    """The QCQP of one NMPC instant (see module docstring)."""
+
+    config: NMPCConfig
+    structure: ProblemStructure
+    state: IPFState
+    gait_state: GaitState
+    H: np.ndarray
+    g: np.ndarray
+    lin_lo: np.ndarray
+    lin_hi: np.ndarray
+    lb: np.ndarray
+    ub: np.ndarray
+    cop: CopConstraints
+    com_ref: np.ndarray  # (N_h, 3) at the end of each interval
+    foothold_refs: np.ndarray  # (N_f, 3)
+    dcm_bounds: np.ndarray  # (2, 2): [[bx_lo, bx_hi], [by_lo, by_hi]]
+    fixed: np.ndarray = field(default=None)  # boolean mask of pinned variables
+
+    def __post_init__(self) -> None:
+        if self.fixed is None:
+            self.fixed = self.lb >= self.ub
+
+    @property
+    def layout(self) -> DecisionLayout:
+        return self.structure.layout
+
+    @property
+    def A_lin(self) -> np.ndarray:
+        return self.structure.A_lin
+
+    def cost(self, X: np.ndarray) -> float:
+        """Eq. 4 without its constant term."""
+        return float(0.5 * X @ self.H @ X + self.g @ X)
+
+    def clip_to_bounds(self, X: np.ndarray) -> np.ndarray:
+        return np.minimum(np.maximum(X, self.lb), self.ub)
+
+
+def build_problem(config: NMPCConfig, gait: GaitConfig, structure: ProblemStructure, H: np.ndarray,
+                  pred: PredictionMatrices, state: IPFState, gait_state: GaitState,
+                  planned_footholds: np.ndarray | None, previous_landing: np.ndarray | None,
+                  replan_period: float) -> MPCProblem:
+    """Fill in the state- and reference-dependent vectors of the problem.
+
+    Args:
+        planned_footholds: footholds 1..N_f of the last plan (shifted to this step), used
+            as the far boundaries of the CoM reference (eq. 8); reference footholds if None.
+        previous_landing: the landing point planned at the previous tick for the next
+            foothold; bounds its change to ``landing_speed * replan_period``.
+    """
+    lay = structure.layout
+    n_h, n_f = lay.n_h, lay.n_f
+    w = config.weights
+    omega = config.model.omega
+    g0 = config.model.gravity
+    T = gait.step_duration
+    dt = config.horizon.dt
+    gs = gait_state
+    t_rem = gs.time_remaining
+    support = gs.support
+    refs = gs.foothold_refs  # (N_f + 1, 3)
+
+    xhat = np.column_stack([state.channel(c) for c in range(5)])  # (2, 5)
+
+    # ---- references (eq. 6-8) ---------------------------------------------------------------
+    boundary_footholds = refs[:, :2].copy()
+    if planned_footholds is not None:
+        boundary_footholds[:n_f] = planned_footholds[:, :2]
+    t_end = (np.arange(n_h) + 1) * dt
+    xy_ref = horizontal_com_reference(state.com[:2], support[:2], boundary_footholds, t_end,
+                                      structure.steps_end, t_rem, T, omega)
+    heights = np.concatenate([[support[2]], refs[:, 2]])
+    steps_end = np.minimum(structure.steps_end, n_f + 1)
+    z_ref = gs.com_height_refs[steps_end] + heights[steps_end]
+    com_ref = np.column_stack([xy_ref, z_ref])
+    R = np.zeros((n_h, 5))
+    R[:, :3] = com_ref
+
+    # ---- cost gradient -------------------------------------------------------------------
+    alpha = np.array([w.alpha_cx, w.alpha_cy, w.alpha_cz, w.alpha_theta_r, w.alpha_theta_p])
+    beta = np.array([w.beta_cx, w.beta_cy, w.beta_cz, w.beta_theta_r, w.beta_theta_p])
+    pos_free = pred.P_ps @ xhat  # (N_h, 5)
+    vel_free = pred.P_vs @ xhat
+    g_acc = pred.P_pu.T @ (alpha * (pos_free - R)) + pred.P_vu.T @ (beta * vel_free)
+    g = np.zeros(lay.n_total)
+    g[: 5 * n_h] = g_acc.T.reshape(-1)
+    fh_ref = refs[:n_f]
+    g[lay.foothold(0)] = -w.delta_dx * fh_ref[:, 0]
+    g[lay.foothold(1)] = -w.delta_dy * fh_ref[:, 1]
+
+    # ---- linear constraint bounds -------------------------------------------------------------
+    ch = structure.lin_channel
+    state_term = np.where(ch >= 0, np.einsum("ij,ji->i", structure.lin_state_x, xhat[:, np.maximum(ch, 0)]), 0.0)
+    lo = structure.lin_bounds[:, 0] - state_term
+    hi = structure.lin_bounds[:, 1] - state_term
+    lo[:n_h] += z_ref  # height band around the reference
+    hi[:n_h] += z_ref
+    i_sx = 3 * n_h + 2
+    lo[i_sx] += support[0]  # first foothold relative to the support
+    hi[i_sx] += support[0]
+    i_sy = i_sx + n_f
+    lo[i_sy] -= gs.side * support[1]
+    hi[i_sy] -= gs.side * support[1]
+
+    # ---- variable bounds ---------------------------------------------------------------
+    lb = structure.acc_lb.copy()
+    ub = structure.acc_ub.copy()
+    lb[lay.foothold(2)] = fh_ref[:, 2]
+    ub[lay.foothold(2)] = fh_ref[:, 2]
+    if previous_landing is not None:
+        lim = config.limits
+        for axis, speed in ((0, lim.landing_speed_x), (1, lim.landing_speed_y)):
+            k = lay.foothold(axis).start
+            lb[k] = previous_landing[axis] + speed.low * replan_period
+            ub[k] = previous_landing[axis] + speed.high * replan_period
+
+    # ---- CoP constraints: constants -----------------------------------------------------
+    cop_cfg = config.cop
+    S_ps = pred.S_ps
+    cx0 = S_ps @ xhat[:, 0]
+    cy0 = S_ps @ xhat[:, 1]
+    cz0 = S_ps @ xhat[:, 2]
+    es = structure.e_start
+    lx = cx0 - es * support[0]
+    ly = cy0 - es * support[1]
+    l0 = np.concatenate([lx - cop_cfg.x.high, lx - cop_cfg.x.low, ly - cop_cfg.y.high, ly - cop_cfg.y.low])
+    cz = cz0 - es * support[2]
+    c0 = np.tile(cz, 4)
+    b0 = np.full(4 * n_h, g0)
+    LA, BA, CA, EA, FA = structure.cop_X
+    cop = CopConstraints(LA, l0, BA, b0, CA, c0, EA, FA, structure.cop_sign)
+
+    dcm_bounds = np.array([structure.lin_bounds[3 * n_h], structure.lin_bounds[3 * n_h + 1]])
+    return MPCProblem(
+        config=config, structure=structure, state=state, gait_state=gs, H=H, g=g,
+        lin_lo=lo, lin_hi=hi, lb=lb, ub=ub, cop=cop, com_ref=com_ref, foothold_refs=fh_ref,
+        dcm_bounds=dcm_bounds,
+    )

@@ -1,0 +1,60 @@
+"""Reference trajectories of Sec. III-C (eq. 6-8).
+
+* body angles: 0;
+* CoM height (eq. 6): ``c_z_ref = h_c_ref + d_z_ref`` of the step under each sample;
+* horizontal CoM (eq. 7-8): on each step the LIP two-point boundary solution about that
+  step's support, from the current CoM (current step) or the midpoint of the previous and
+  present support (future steps) to the midpoint of the present and next support at the
+  step's end.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def step_index_of_times(times: np.ndarray, time_remaining: float, step_duration: float) -> np.ndarray:
+    """Index of the step containing each time (0 = current step, j = j-th future foothold).
+
+    A time exactly on a boundary belongs to the step that starts there.
+    """
+    times = np.asarray(times, dtype=float)
+    after = times >= time_remaining - 1e-9
+    j = np.floor((times - time_remaining) / step_duration + 1e-9).astype(int) + 1
+    return np.where(after, j, 0)
+
+
+def lip_boundary_reference(start: np.ndarray, end: np.ndarray, support: np.ndarray, duration: np.ndarray,
+                           omega: float, t: np.ndarray) -> np.ndarray:
+    """LIP position ``t`` after a segment start, with fixed start and end positions (eq. 7).
+
+    ``x(t) - d = A cosh(omega t) + B sinh(omega t)`` with ``A = x_s - d`` and ``B`` chosen
+    so that ``x(duration) = x_e``. Arrays broadcast; a zero-length segment returns ``end``.
+    """
+    A = start - support
+    sh_d = np.sinh(omega * duration)
+    safe = sh_d > 1e-9
+    B = np.where(safe, (end - support - A * np.cosh(omega * duration)) / np.where(safe, sh_d, 1.0), 0.0)
+    x = support + A * np.cosh(omega * t) + B * np.sinh(omega * t)
+    return np.where(safe, x, end)
+
+
+def horizontal_com_reference(com_xy: np.ndarray, support_xy: np.ndarray, footholds_xy: np.ndarray,
+                             sample_times: np.ndarray, steps: np.ndarray, time_remaining: float,
+                             step_duration: float, omega: float) -> np.ndarray:
+    """Eq. 7-8 evaluated at ``sample_times`` (steps given by ``steps``), shape (n, 2).
+
+    ``footholds_xy`` holds the footholds 1 .. N_f + 1 (the last one only closes the last
+    segment), e.g. from the previous plan, with reference footholds beyond it.
+    """
+    supports = np.vstack([support_xy[None, :], footholds_xy])  # support of step j
+    sup = supports[steps]
+    nxt = supports[np.minimum(steps + 1, len(supports) - 1)]
+    prev = supports[np.maximum(steps - 1, 0)]
+    current = (steps == 0)[:, None]
+    start = np.where(current, com_xy[None, :], 0.5 * (prev + sup))
+    end = 0.5 * (sup + nxt)
+    seg_start = np.where(steps == 0, 0.0, time_remaining + (steps - 1) * step_duration)
+    duration = np.where(steps == 0, time_remaining, step_duration)[:, None]
+    t = (sample_times - seg_start)[:, None]
+    return lip_boundary_reference(start, end, sup, duration, omega, t)
