@@ -1,0 +1,103 @@
+"""The scenario file format (DESIGN.md section 4), validated into typed objects."""
+
+from __future__ import annotations
+
+import copy
+import math
+from pathlib import Path
+from typing import Any, Literal
+
+import yaml
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
+
+from nmpc.config import NMPCConfig, format_validation_error, load_nmpc_config, parse_nmpc_config, resolve_config_path
+from nmpc.exceptions import ConfigError
+from nmpc.gait import GaitConfig
+
+from .plant import PlantConfig
+from .pushes import Push
+
+PlantName = Literal["ipf", "ipf_ideal", "coman"]
+
+
+class Passage(BaseModel):
+    """A height-limited passage: ``h_c_ref`` changes by ``com_height_offset`` inside it."""
+
+    model_config = ConfigDict(frozen=True, extra="forbid")
+
+    start_x: float = Field(description="start of the passage along x, m")
+    end_x: float = Field(description="end of the passage along x, m")
+    ceiling_z: float = Field(gt=0.0, description="ceiling height, m")
+    com_height_offset: float = Field(-0.04, ge=-0.2, le=0.0, description="change of h_c_ref inside, m (paper: -4 cm)")
+
+    @model_validator(mode="after")
+    def _ordered(self) -> "Passage":
+        if self.end_x <= self.start_x:
+            raise ValueError(f"end_x {self.end_x} must be above start_x {self.start_x}")
+        return self
+
+
+class Scenario(BaseModel):
+    """A scenario: which NMPC config, which plant, the gait, pushes and passages."""
+
+    model_config = ConfigDict(frozen=True, extra="forbid")
+
+    name: str = Field("scenario", description="name used in outputs")
+    nmpc: str = Field(description="config name under configs/nmpc/ or a path")
+    nmpc_overrides: dict[str, Any] = Field(default_factory=dict, description="nested changes to the NMPC config")
+    plant: PlantName = Field("ipf", description="ipf | ipf_ideal | coman")
+    duration: float = Field(gt=0.0, le=600.0, description="simulated time, s")
+    gait: GaitConfig = GaitConfig()
+    pushes: tuple[Push, ...] = ()
+    passages: tuple[Passage, ...] = ()
+    replan_period: float = Field(0.1, gt=0.0, le=1.0, description="time between NMPC solves, s")
+    plant_options: PlantConfig = PlantConfig()
+    start_x: float = Field(0.0, description="initial support position along x, m")
+
+    @field_validator("nmpc")
+    @classmethod
+    def _nmpc_exists(cls, v: str) -> str:
+        resolve_config_path(v, "nmpc")
+        return v
+
+    def gait_with_passages(self) -> GaitConfig:
+        if not self.passages:
+            return self.gait
+        offsets = tuple((p.start_x, p.end_x, p.com_height_offset) for p in self.passages)
+        return self.gait.model_copy(update={"com_height_offsets": offsets})
+
+    def nmpc_config(self) -> NMPCConfig:
+        base = load_nmpc_config(self.nmpc)
+        if not self.nmpc_overrides:
+            return base
+        data = _deep_merge(base.model_dump(), self.nmpc_overrides)
+        return parse_nmpc_config(data, f"{self.nmpc} with nmpc_overrides")
+
+
+def _deep_merge(base: dict, changes: dict) -> dict:
+    out = copy.deepcopy(base)
+    for key, value in changes.items():
+        if isinstance(value, dict) and isinstance(out.get(key), dict):
+            out[key] = _deep_merge(out[key], value)
+        else:
+            out[key] = value
+    return out
+
+
+def parse_scenario(data: dict, source: str = "<dict>") -> Scenario:
+    if not isinstance(data, dict):
+        raise ConfigError(f"invalid scenario {source}: expected a mapping, got {type(data).__name__}")
+    try:
+        return Scenario(**data)
+    except ValidationError as e:
+        raise ConfigError(format_validation_error(e, source)) from e
+
+
+def load_scenario(name_or_path: str | Path) -> Scenario:
+    """Load ``configs/scenarios/<name>.yaml`` or a YAML path."""
+    path = resolve_config_path(name_or_path, "scenarios")
+    with open(path) as f:
+        data = yaml.safe_load(f)
+    if isinstance(data, dict):
+        data.setdefault("name", Path(path).stem)
+    return parse_scenario(data, str(path))
