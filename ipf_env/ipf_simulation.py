@@ -71,6 +71,7 @@ def run_ipf(scenario: Scenario, plant_mode: str | None = None, progress: bool = 
     fell = False
     fall_time = None
     cop = support[:2].copy()
+    cop_support = support.copy()
     max_clamp = 0.0
     bar = tqdm(total=round(scenario.duration, 3), unit="sim s", disable=not progress, leave=False,
                desc=f"{scenario.name} [{mode}]", bar_format="{l_bar}{bar}| {n:.2f}/{total:.2f} s [{elapsed}<{remaining}]")
@@ -78,7 +79,7 @@ def run_ipf(scenario: Scenario, plant_mode: str | None = None, progress: bool = 
 
     def record(t: float) -> None:
         st = plant.state
-        traj.add(t=t, com=st.com, com_vel=st.com_vel, cop=cop, support=plant.support,
+        traj.add(t=t, com=st.com, com_vel=st.com_vel, cop=cop, cop_support=cop_support, support=plant.support,
                  footholds=plan.footholds[0], slack=plan.slacks, angles=st.angles, angle_rates=st.angle_rates,
                  dcm_offset=plan.dcm_offset, com_ref=plan.com_ref[0], dcm=st.com[:2] + st.com_vel[:2] / omega)
 
@@ -105,6 +106,7 @@ def run_ipf(scenario: Scenario, plant_mode: str | None = None, progress: bool = 
         force = force_at(scenario.pushes, t)
         desired = plant._commands.cop[min(plant._k, plant._commands.n_steps - 1)]
         cop = plant.step(force, nxt - tick)
+        cop_support = plant.support.copy()
         max_clamp = max(max_clamp, float(np.max(np.abs(desired - cop))))
         tick = nxt
         bar.update(round((nxt * h) - bar.n, 6))
@@ -141,9 +143,11 @@ def summarize(scenario: Scenario, mode: str, traj: dict, plans: dict, steps: lis
     """The summary.json keys (DESIGN.md section 4) and diagnostics."""
     slack = np.abs(plans["plan_slack"]).max(axis=1)
     pt = plans["plan_t"]
+    # recovery window of a push: from its onset to one step duration after it ends
+    T = scenario.gait.step_duration
     in_push = np.zeros(len(pt), bool)
     for p in scenario.pushes:
-        in_push |= (pt >= p.time) & (pt < p.end)
+        in_push |= (pt >= p.time) & (pt < p.end + T)
     angles = traj["angles"]
     com = traj["com"]
     height_dev = com[:, 2] - traj["support"][:, 2] - ctl.config.model.com_height
@@ -155,8 +159,8 @@ def summarize(scenario: Scenario, mode: str, traj: dict, plans: dict, steps: lis
         "fall_time": fall_time,
         "duration": float(traj["t"][-1]),
         "max_abs_slack_m": float(slack.max()),
-        "max_abs_slack_in_push_m": float(slack[in_push].max()) if in_push.any() else 0.0,
-        "max_abs_slack_outside_push_m": float(slack[~in_push].max()) if (~in_push).any() else 0.0,
+        "max_abs_slack_in_push_window_m": float(slack[in_push].max()) if in_push.any() else 0.0,
+        "max_abs_slack_outside_push_window_m": float(slack[~in_push].max()) if (~in_push).any() else 0.0,
         "dcm_violations": int(sum(s["violation_m"] > DCM_TOLERANCE for s in steps)),
         "max_dcm_violation_m": float(max([s["violation_m"] for s in steps], default=0.0)),
         "steps": len(steps),

@@ -188,15 +188,22 @@ def build_structure(config: NMPCConfig, gait: GaitConfig, time_remaining: float,
         r = np.zeros(n_t)
         r[lay.acc(2)] = pred.P_pu[i]
         add(r, pred.P_ps[i], 2, -lim.com_height_band, lim.com_height_band, f"height[{i}]")
-    for i in range(n_h):  # body roll, mirrored on a right stance
+    # Body angles at the end *and the middle* of every interval: with accelerations of up to
+    # tau / I ~ 250 rad/s^2 the angle can overshoot a bound between two samples by several
+    # degrees; the midpoint rows catch most of it.
+    t_mid = t_start + 0.5 * dt
+    sides_mid = side * np.where(step_index_of_times(t_mid, time_remaining, T) % 2 == 0, 1, -1)
+    angle_rows = [(pred.P_ps[i], pred.P_pu[i], sides_end[i], f"[{i}]") for i in range(n_h)]
+    angle_rows += [(*pred.rows_at_time(t_mid[i])[:2], sides_mid[i], f"[{i}.5]") for i in range(n_h)]
+    for ps_i, pu_i, side_i, tag in angle_rows:  # body roll, mirrored on a right stance
         r = np.zeros(n_t)
-        r[lay.acc(3)] = pred.P_pu[i]
-        lo, hi = lim.roll.as_tuple() if sides_end[i] > 0 else (-lim.roll.high, -lim.roll.low)
-        add(r, pred.P_ps[i], 3, lo, hi, f"roll[{i}]")
-    for i in range(n_h):
+        r[lay.acc(3)] = pu_i
+        lo, hi = lim.roll.as_tuple() if side_i > 0 else (-lim.roll.high, -lim.roll.low)
+        add(r, ps_i, 3, lo, hi, f"roll{tag}")
+    for ps_i, pu_i, _, tag in angle_rows:
         r = np.zeros(n_t)
-        r[lay.acc(4)] = pred.P_pu[i]
-        add(r, pred.P_ps[i], 4, lim.pitch.low, lim.pitch.high, f"pitch[{i}]")
+        r[lay.acc(4)] = pu_i
+        add(r, ps_i, 4, lim.pitch.low, lim.pitch.high, f"pitch{tag}")
 
     # DCM offset at the end of the current step (eq. 10-11): c + cdot / omega - d_1
     ps, pu, vs, vu = pred.rows_at_time(time_remaining)
@@ -401,7 +408,7 @@ def build_problem(config: NMPCConfig, gait: GaitConfig, structure: ProblemStruct
     hi = structure.lin_bounds[:, 1] - state_term
     lo[:n_h] += z_ref  # height band around the reference
     hi[:n_h] += z_ref
-    i_sx = 3 * n_h + 2
+    i_sx = 5 * n_h + 2
     lo[i_sx] += support[0]  # first foothold relative to the support
     hi[i_sx] += support[0]
     i_sy = i_sx + n_f
@@ -436,7 +443,7 @@ def build_problem(config: NMPCConfig, gait: GaitConfig, structure: ProblemStruct
     LA, BA, CA, EA, FA = structure.cop_X
     cop = CopConstraints(LA, l0, BA, b0, CA, c0, EA, FA, structure.cop_sign)
 
-    dcm_bounds = np.array([structure.lin_bounds[3 * n_h], structure.lin_bounds[3 * n_h + 1]])
+    dcm_bounds = np.array([structure.lin_bounds[5 * n_h], structure.lin_bounds[5 * n_h + 1]])
     return MPCProblem(
         config=config, structure=structure, state=state, gait_state=gs, H=H, g=g,
         lin_lo=lo, lin_hi=hi, lb=lb, ub=ub, cop=cop, com_ref=com_ref, foothold_refs=fh_ref,

@@ -16,6 +16,7 @@ what they otherwise report as inconsistent or inaccurate.
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
@@ -78,10 +79,22 @@ def check_backend(name: str) -> str:
     return name
 
 
+#: Backends that only take sparse matrices (they would convert, with a warning, every call).
+_SPARSE_ONLY = frozenset(qpsolvers.sparse_solvers) - frozenset(qpsolvers.dense_solvers)
+
+
 def solve_qp(qp: qpsolvers.Problem, backend: str) -> tuple[np.ndarray | None, str]:
     """Solve through qpsolvers; returns ``(z, status)``, ``z`` None on failure."""
     try:
-        solution = qpsolvers.solve_problem(qp, solver=backend)
+        if backend in _SPARSE_ONLY:
+            from scipy import sparse
+
+            qp = qpsolvers.Problem(sparse.csc_matrix(qp.P), qp.q, sparse.csc_matrix(qp.G), qp.h, lb=qp.lb, ub=qp.ub)
+            with warnings.catch_warnings():  # their status warnings are reported through the plan
+                warnings.simplefilter("ignore")
+                solution = qpsolvers.solve_problem(qp, solver=backend)
+        else:
+            solution = qpsolvers.solve_problem(qp, solver=backend)
     except Exception as e:  # a backend error inside a control loop is a failed QP, not a crash
         return None, f"error: {type(e).__name__}: {e}"
     if not solution.found or solution.x is None or not np.all(np.isfinite(solution.x)):

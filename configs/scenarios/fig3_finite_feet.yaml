@@ -6,4 +6,4 @@ duration: 6.0
 gait: {step_duration: 0.8, step_length: 0.15, step_width: 0.145, step_heights: [0.0, 0.05, 0.10, 0.15]}
 pushes:
   - {time: 2.0, duration: 0.1, force: [180.0, 100.0, 0.0]}
-replan_period: 0.1
+replan_period: 0.05

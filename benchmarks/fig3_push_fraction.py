@@ -1,0 +1,78 @@
+"""Largest fraction of the Fig. 3 push that a plant recovers, per NMPC / replanning variant.
+
+    python -m benchmarks.fig3_push_fraction --out runs/fig3_fraction [--plant ipf]
+
+For each variant (SQP iterations and termination rule, replan period, QP backend) the
+push of ``fig3_finite_feet`` (180 N forward + 100 N left for 0.1 s at 2 s) is scaled by a
+factor found by bisection (to 1 %): the largest factor with no fall over the 6 s run.
+Writes ``fraction.json`` and ``fraction.md``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from pathlib import Path
+
+from tqdm.auto import tqdm
+
+from ipf_env.ipf_simulation import run_ipf
+from ipf_env.pushes import Push
+from ipf_env.scenario_config import load_scenario
+
+VARIANTS = {
+    "paper (N_s=3, min rule, replan 0.1 s)": ({"max_iterations": 3, "termination": "min"}, 0.1),
+    "converged (N_s=20, max rule, replan 0.1 s)": ({"max_iterations": 20, "termination": "max"}, 0.1),
+    "paper SQP, replan 0.05 s": ({"max_iterations": 3, "termination": "min"}, 0.05),
+    "converged, replan 0.05 s": ({"max_iterations": 20, "termination": "max"}, 0.05),
+    "converged, replan 0.02 s": ({"max_iterations": 20, "termination": "max"}, 0.02),
+}
+
+
+def recovers(scenario, factor: float, plant: str) -> bool:
+    base = scenario.pushes[0]
+    push = Push(time=base.time, duration=base.duration, force=tuple(factor * f for f in base.force))
+    return not run_ipf(scenario.model_copy(update={"pushes": (push,)}), plant).summary["fell"]
+
+
+def largest_fraction(scenario, plant: str, hi: float = 2.0, tol: float = 0.01) -> float:
+    if not recovers(scenario, 0.0, plant):
+        return 0.0
+    lo = 0.0
+    if recovers(scenario, hi, plant):
+        return hi
+    while hi - lo > tol:
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if recovers(scenario, mid, plant) else (lo, mid)
+    return lo
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--out", required=True)
+    parser.add_argument("--plant", default="ipf", choices=["ipf", "ipf_ideal"])
+    parser.add_argument("--scenario", default="fig3_finite_feet")
+    args = parser.parse_args(argv)
+    base = load_scenario(args.scenario)
+    rows = {}
+    for name, (sqp, replan) in tqdm(VARIANTS.items(), desc="variants"):
+        sc = base.model_copy(update={"replan_period": replan,
+                                     "nmpc_overrides": {**base.nmpc_overrides, "sqp": sqp}})
+        start = time.perf_counter()
+        frac = largest_fraction(sc, args.plant)
+        rows[name] = {"fraction": frac, "force_N": [frac * f for f in base.pushes[0].force],
+                      "search_s": time.perf_counter() - start}
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "fraction.json").write_text(json.dumps({"plant": args.plant, "variants": rows}, indent=2))
+    lines = [f"| variant ({args.plant}) | largest fraction of the Fig. 3 push | force [N] |", "|---|---|---|"]
+    for name, r in rows.items():
+        lines.append(f"| {name} | {r['fraction']:.2f} | {r['force_N'][0]:.0f} fwd + {r['force_N'][1]:.0f} left |")
+    (out / "fraction.md").write_text("\n".join(lines) + "\n")
+    print("\n".join(lines))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,92 @@
+"""DCM-offset bounds (eq. 10-11) against the LIP integrated as an ODE; gait bookkeeping."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+from nmpc.gait import GaitConfig, dcm_offset_bounds_x, dcm_offset_bounds_y, gait_state, n_future_footholds
+
+OMEGA = math.sqrt(9.81 / 0.4668)
+
+
+def lip_step(x0: float, v0: float, p: float, T: float) -> tuple[float, float]:
+    """Integrate xdd = omega^2 (x - p) for T seconds with a generic ODE solver."""
+    sol = solve_ivp(lambda t, s: [s[1], OMEGA**2 * (s[0] - p)], (0, T), [x0, v0], rtol=1e-11, atol=1e-12)
+    return sol.y[0, -1], sol.y[1, -1]
+
+
+@pytest.mark.parametrize("T", [0.8, 0.2, 0.5])
+def test_lateral_periodic_offset(T):
+    """An alternating LIP gait of width w started on its periodic DCM repeats the offset w / (1 + e^{wT})."""
+    w = 0.145
+    E = math.exp(OMEGA * T)
+    side, foot = 1, w / 2
+    dcm0 = foot - side * w / (1 + E)  # periodic DCM at the start of a left stance
+    x, v = dcm0, 0.0  # at rest on its DCM
+    offsets = []
+    for _ in range(3):
+        x, v = lip_step(x, v, foot, T)
+        nxt = foot - side * w
+        offsets.append(x + v / OMEGA - nxt)
+        foot, side = nxt, -side
+    expected = [w / (1 + E), -w / (1 + E), w / (1 + E)]
+    np.testing.assert_allclose(offsets, expected, atol=1e-6)
+    lo, hi = dcm_offset_bounds_y((0.11, 0.3452), OMEGA, T, +1)
+    assert lo < w / (1 + E) < hi  # the nominal gait lies strictly inside
+    lo, hi = dcm_offset_bounds_y((0.11, 0.3452), OMEGA, T, -1)
+    assert lo < -w / (1 + E) < hi
+
+
+@pytest.mark.parametrize("T", [0.8, 0.2])
+def test_sagittal_periodic_offset(T):
+    """Walking with step s, the periodic offset s / (e^{wT} - 1) repeats (eq. 11 at s) and lies inside."""
+    s = 0.15
+    E = math.exp(OMEGA * T)
+    foot = 0.0
+    x, v = foot + s / (E - 1), 0.0
+    for _ in range(3):
+        x, v = lip_step(x, v, foot, T)
+        foot += s
+        assert x + v / OMEGA - foot == pytest.approx(s / (E - 1), abs=1e-7)
+    lo, hi = dcm_offset_bounds_x((-0.2, 0.3), OMEGA, T)
+    assert lo < s / (E - 1) < hi and lo < 0.0 < hi
+
+
+def test_lateral_bounds_are_viability_limits():
+    """Starting on the upper bound, the widest step keeps the offset bounded; beyond it, it diverges."""
+    T, w_min, w_max = 0.8, 0.11, 0.3452
+    E = math.exp(OMEGA * T)
+    lo, hi = dcm_offset_bounds_y((w_min, w_max), OMEGA, T, +1)
+
+    def run(b0: float, n: int = 6) -> float:
+        # b = offset of the DCM from the next foot; next step of the other side, mirror each step
+        z = -b0  # DCM relative to the new stance foot, in that foot's outward coordinate
+        for _ in range(n):
+            # choose the width that brings the next offset closest to the nominal
+            best = min((-(E * z + w) for w in np.linspace(w_min, w_max, 200)), key=lambda zz: abs(zz + 0.145 / (1 + E)))
+            z = best
+        return abs(z)
+
+    assert run(hi * 0.999) < 0.2
+    assert run(hi * 1.05 + 1e-3) > 1.0
+
+
+def test_future_footholds_count():
+    """N_f = 2 for T = 0.8 s and 5 for T = 0.2 s with a 1 s horizon (DESIGN.md)."""
+    assert n_future_footholds(1.0, 0.8) == 2
+    assert n_future_footholds(1.0, 0.2) == 5
+    assert n_future_footholds(1.0, 0.5) == 2
+
+
+def test_gait_state_references():
+    """Reference footholds advance by the step length, alternate sides and follow the terrain."""
+    gait = GaitConfig(step_duration=0.8, step_length=0.15, step_width=0.145, step_heights=(0.0, 0.05, 0.1))
+    gs = gait_state(gait, 0.9, np.array([0.15, -0.0725, 0.05]), 2, 0.4668)
+    assert gs.step_index == 1 and gs.side == -1
+    assert gs.time_remaining == pytest.approx(0.7)
+    np.testing.assert_allclose(gs.foothold_refs[0], [0.30, 0.0725, 0.10])
+    np.testing.assert_allclose(gs.foothold_refs[1], [0.45, -0.0725, 0.10])
