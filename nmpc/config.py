@@ -164,7 +164,7 @@ class SQPConfig(_Frozen):
     """SQP settings (Sec. IV-C, eq. 12)."""
 
     max_iterations: int = Field(3, ge=1, le=100, description="N_s, maximum SQP iterations per solve")
-    tolerance: float = Field(1e-8, gt=0.0, description="epsilon of eq. 12, in the units of each block")
+    tolerance: float = Field(1e-8, ge=0.0, description="epsilon of eq. 12, in the units of each block (0: always run N_s)")
     termination: Literal["min", "max"] = Field(
         "min", description="eq. 12 uses min over blocks of max |dX|; 'max' is the stricter rule"
     )

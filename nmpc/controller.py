@@ -11,7 +11,7 @@ from .exceptions import ConfigError, InvalidStateError
 from .gait import GaitConfig, GaitState, gait_state, n_future_footholds
 from .model import IPFState, cop_from_motion
 from .mpc_problem import DecisionLayout, MPCProblem, ProblemStructure, build_problem, build_structure, cost_hessian
-from .mpc_qp import QPScaling, check_backend, qp_scaling
+from .mpc_qp import QPBuilder, check_backend
 from .plan import Plan
 from .prediction import PredictionMatrices
 from .sqp import solve_sqp
@@ -48,7 +48,7 @@ class NMPC:
         self.layout = DecisionLayout(config.horizon.n_samples, self.n_f)
         self.pred = PredictionMatrices.build(dt, config.horizon.n_samples)
         self.H = cost_hessian(config, self.layout, self.pred)
-        self._structures: dict[tuple[int, int], tuple[ProblemStructure, QPScaling | None]] = {}
+        self._structures: dict[tuple[int, int], tuple[ProblemStructure, QPBuilder]] = {}
         self.previous: Plan | None = None
         self.qp_failures = 0
         self.fallbacks = 0
@@ -66,16 +66,17 @@ class NMPC:
         """Replace the cost weights (e.g. a scheduled log-weight adjustment) keeping the warm start."""
         self.config = self.config.with_weights(weights)
         self.H = cost_hessian(self.config, self.layout, self.pred)
-        self._structures = {k: (s, None) for k, (s, _) in self._structures.items()}
+        self._structures = {k: (s, QPBuilder(s, self.H, self.config.sqp.scale)) for k, (s, _) in self._structures.items()}
 
     def gait_state(self, time_in_gait: float, support: np.ndarray, step_index: int | None = None) -> GaitState:
         """The gait state for this controller's horizon (helper for simulations)."""
         return gait_state(self.gait, time_in_gait, support, self.n_f, self.config.model.com_height, step_index)
 
-    def _structure(self, gs: GaitState) -> tuple[ProblemStructure, QPScaling | None]:
+    def _structure(self, gs: GaitState) -> tuple[ProblemStructure, QPBuilder]:
         key = (int(round(gs.time_remaining * 1e6)), gs.side)
         if key not in self._structures:
-            self._structures[key] = (build_structure(self.config, self.gait, gs.time_remaining, gs.side, self.pred), None)
+            structure = build_structure(self.config, self.gait, gs.time_remaining, gs.side, self.pred)
+            self._structures[key] = (structure, QPBuilder(structure, self.H, self.config.sqp.scale))
         return self._structures[key]
 
     # ------------------------------------------------------------------------------------
@@ -111,16 +112,13 @@ class NMPC:
         if not np.all(np.isfinite(gs.support)):
             raise InvalidStateError(f"gait state field 'support' is not finite: {gs.support.tolist()}")
         start = _time.perf_counter()
-        structure, scaling = self._structure(gs)
+        structure, builder = self._structure(gs)
         X0, footholds, landing = self._warm_start(gs, t)
         problem = build_problem(self.config, self.gait, structure, self.H, self.pred, state, gs,
                                 footholds, landing, self.replan_period)
-        if scaling is None:
-            scaling = qp_scaling(problem, self.config.sqp.scale)
-            self._structures[(int(round(gs.time_remaining * 1e6)), gs.side)] = (structure, scaling)
         sqp = self.config.sqp
-        result = solve_sqp(problem, X0, scaling, sqp.max_iterations, sqp.tolerance, sqp.termination,
-                           self.backend, sqp.scale)
+        result = solve_sqp(problem, X0, builder, sqp.max_iterations, sqp.tolerance, sqp.termination,
+                           self.backend)
         fallback = result.status == "failed" and result.iterations == 0
         X = result.X
         if fallback:

@@ -7,7 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .mpc_problem import MPCProblem
-from .mpc_qp import QPScaling, build_sqp_qp, solve_qp
+from .mpc_qp import QPBuilder, solve_qp
 
 
 @dataclass(frozen=True)
@@ -20,31 +20,30 @@ class SQPResult:
     message: str
 
 
-def termination_value(dX: np.ndarray, problem: MPCProblem, rule: str) -> float:
+def termination_value(dX: np.ndarray, blocks: tuple[slice, ...], rule: str) -> float:
     """Eq. 12: ``F_i = max |dX_i|`` over each block with free variables; min (or max) over i."""
-    values = [np.max(np.abs(dX[b])) for b in problem.layout.blocks if not np.all(problem.fixed[b])]
+    a = np.abs(dX)
+    values = [a[b].max() for b in blocks]
     return float(min(values) if rule == "min" else max(values))
 
 
-def solve_sqp(problem: MPCProblem, X0: np.ndarray, scaling: QPScaling, max_iterations: int,
-              tolerance: float, rule: str, backend: str, scale: bool = True) -> SQPResult:
+def solve_sqp(problem: MPCProblem, X0: np.ndarray, builder: QPBuilder, max_iterations: int,
+              tolerance: float, rule: str, backend: str) -> SQPResult:
     """Iterate ``X += dX`` from ``X0`` until eq. 12 holds or ``max_iterations`` QPs ran.
 
     A failed QP stops the loop and keeps the last iterate (``X0`` if the first failed).
     """
-    X = problem.clip_to_bounds(np.array(X0, dtype=float))
-    X[problem.fixed] = problem.lb[problem.fixed]
+    X = np.minimum(np.maximum(X0, problem.lb), problem.ub)
+    free = builder.free
     term = np.inf
     dX = np.zeros_like(X)
     for k in range(max_iterations):
-        qp = build_sqp_qp(problem, X, scaling, scale)
-        z, message = solve_qp(qp, backend)
+        z, message = solve_qp(builder.build(problem, X), backend)
         if z is None:
             return SQPResult(X, k, term, "failed", 1, message)
-        dX[:] = 0.0
-        dX[scaling.free] = scaling.D * z
+        dX[free] = builder.step(z)
         X = X + dX
-        term = termination_value(dX, problem, rule)
+        term = termination_value(dX, builder.blocks, rule)
         if term <= tolerance:
             return SQPResult(X, k + 1, term, "converged", 0, "")
     return SQPResult(X, max_iterations, term, "max_iterations", 0, "")

@@ -7,7 +7,7 @@ import pytest
 from scipy.optimize import nnls
 
 from nmpc import IPFState
-from nmpc.mpc_qp import qp_scaling
+from nmpc.mpc_qp import QPBuilder
 from nmpc.sqp import solve_sqp
 from tests.conftest import initial_state, problem_at
 
@@ -50,10 +50,10 @@ def test_sqp_converges_to_kkt_point(finite_config, walking_gait, push):
     st, _ = initial_state(cfg, walking_gait)
     st = IPFState(st.com, st.com_vel + np.array([push, 0.5 * push, 0.0]), st.angles, st.angle_rates)
     ctl, problem = problem_at(cfg, walking_gait, 0.4, st)
-    scaling = qp_scaling(problem)
+    builder = QPBuilder(problem.structure, problem.H)
     X0 = np.zeros(problem.layout.n_total)
     X0[problem.fixed] = problem.lb[problem.fixed]
-    r = solve_sqp(problem, X0, scaling, 50, 1e-10, "max", "daqp")
+    r = solve_sqp(problem, X0, builder, 50, 1e-10, "max", "daqp")
     assert r.status == "converged", r
     rel, q, AX = kkt_residual(problem, r.X)
     assert np.all(q <= 1e-7)
@@ -69,10 +69,10 @@ def test_sqp_matches_an_independent_qp_solve_when_cop_is_loose(finite_config, wa
 
     cfg = finite_config.with_cop(x={"low": -5.0, "high": 5.0}, y={"low": -5.0, "high": 5.0})
     ctl, problem = problem_at(cfg, walking_gait, 0.4)
-    scaling = qp_scaling(problem)
+    builder = QPBuilder(problem.structure, problem.H)
     X0 = np.zeros(problem.layout.n_total)
     X0[problem.fixed] = problem.lb[problem.fixed]
-    r = solve_sqp(problem, X0, scaling, 10, 1e-12, "max", "daqp")
+    r = solve_sqp(problem, X0, builder, 10, 1e-12, "max", "daqp")
     assert np.all(problem.cop.values(r.X) < -1e-3)  # the CoP constraints are indeed inactive
     A = problem.A_lin
     G = np.vstack([A, -A])
