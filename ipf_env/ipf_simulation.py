@@ -1,8 +1,14 @@
-"""Closed-loop run of the NMPC on the reduced IPF plant (``plant: ipf | ipf_ideal``)."""
+"""Closed-loop simulation of the NMPC on the reduced IPF plant (``plant: ipf | ipf_ideal``).
+
+:class:`IPFSimulation` advances one control period at a time (one NMPC solve, then the
+plant integrated at 1 ms until the next solve), so a scenario run and a Gymnasium step are
+the same code. :func:`run_ipf` runs a whole scenario.
+"""
 
 from __future__ import annotations
 
 import math
+from typing import Sequence
 
 import numpy as np
 from tqdm.auto import tqdm
@@ -12,7 +18,7 @@ from nmpc.exceptions import ConfigError
 from nmpc.gait import periodic_initial_state
 
 from .plant import COMAN_SOLE_X, COMAN_SOLE_Y, IPFPlant
-from .pushes import force_at
+from .pushes import Push, force_at
 from .results import Recorder, SimulationResult, solve_time_stats
 from .scenario_config import Scenario
 
@@ -38,115 +44,176 @@ def sole_for(scenario: Scenario, cop_x: tuple[float, float], cop_y: tuple[float,
     return sx, sy
 
 
+class IPFSimulation:
+    """The NMPC in closed loop with the reduced IPF plant.
+
+    Args:
+        scenario: gait, plant options, replan period, NMPC config (its ``pushes`` are the
+            default pushes; :meth:`reset` may replace them).
+        plant_mode: ``ipf`` or ``ipf_ideal`` (default: the scenario's plant).
+        controller: an NMPC to use (default: one built from the scenario).
+        record: keep 100 Hz time series (scenario runs) or not (fast RL steps).
+    """
+
+    def __init__(self, scenario: Scenario, plant_mode: str | None = None, controller: NMPC | None = None,
+                 record: bool = True) -> None:
+        mode = plant_mode or scenario.plant
+        if mode not in ("ipf", "ipf_ideal"):
+            raise ConfigError(f"plant = {mode!r}: IPFSimulation runs 'ipf' or 'ipf_ideal'")
+        self.scenario = scenario
+        self.mode = mode
+        cfg = scenario.nmpc_config()
+        self.gait = scenario.gait_with_passages()
+        self.controller = controller or NMPC(cfg, self.gait, scenario.replan_period)
+        cfg = self.controller.config
+        self.omega = cfg.model.omega
+        self.h = scenario.plant_options.integration_dt
+        self.replan_ticks = _ticks(scenario.replan_period, self.h, "replan_period")
+        self.step_ticks = _ticks(self.gait.step_duration, self.h, "gait.step_duration")
+        self.record_ticks = _ticks(RECORD_PERIOD, self.h, "record period")
+        sx, sy = sole_for(scenario, cfg.cop.x.as_tuple(), cfg.cop.y.as_tuple())
+        self.sole = (sx, sy)
+        self.plant = IPFPlant(cfg.model, scenario.plant_options, mode, sx, sy)
+        self.recording = record
+        self.reset()
+
+    @property
+    def dt(self) -> float:
+        """Simulated time of one control step, s."""
+        return self.replan_ticks * self.h
+
+    @property
+    def time(self) -> float:
+        return self.tick * self.h
+
+    def reset(self, pushes: Sequence[Push] | None = None) -> None:
+        """Back to the initial stance (periodic-gait DCM at rest) with the given pushes."""
+        sc = self.scenario
+        gait = self.gait
+        cfg = self.controller.config
+        self.pushes = tuple(sc.pushes if pushes is None else pushes)
+        self.controller.reset()
+        support = np.array([sc.start_x, gait.side(0) * gait.step_width / 2.0, gait.height(0)])
+        com0, vel0 = periodic_initial_state(gait, cfg.model.omega, support, cfg.model.com_height)
+        self.plant.reset(com0, vel0, support)
+        self._push_ticks = sorted({int(round(p.time / self.h)) for p in self.pushes}
+                                  | {int(round(p.end / self.h)) for p in self.pushes})
+        self.tick = 0
+        self.step_index = 0
+        self.plan = None
+        self.fell = False
+        self.fall_time = None
+        self.cop = support[:2].copy()
+        self.cop_support = support.copy()
+        self.max_cop_clamp = 0.0
+        self.steps: list[dict] = []
+        self.traj = Recorder()
+        self.plans = Recorder()
+
+    def measured_state(self) -> IPFState:
+        st = self.plant.state
+        return IPFState(st.com.copy(), st.com_vel.copy(), st.angles.copy(), st.angle_rates.copy())
+
+    def _record(self) -> None:
+        if not self.recording:
+            return
+        st = self.plant.state
+        plan = self.plan
+        self.traj.add(t=self.time, com=st.com, com_vel=st.com_vel, cop=self.cop, cop_support=self.cop_support,
+                      support=self.plant.support, footholds=plan.footholds[0], slack=plan.slacks, angles=st.angles,
+                      angle_rates=st.angle_rates, dcm_offset=plan.dcm_offset, com_ref=plan.com_ref[0],
+                      dcm=st.com[:2] + st.com_vel[:2] / self.omega)
+
+    def control_step(self) -> None:
+        """One NMPC solve, then integrate until the next solve (or a fall)."""
+        if self.fell:
+            return
+        ctl = self.controller
+        plant = self.plant
+        t = self.time
+        gs = ctl.gait_state(t, plant.support, self.step_index)
+        plan = ctl.solve(self.measured_state(), gs, t)
+        self.plan = plan
+        plant.set_plan(plan, self.replan_ticks + self.step_ticks)
+        if self.recording:
+            self.plans.add(plan_t=t, solve_time_ms=plan.solve_time_ms, sqp_iterations=plan.sqp_iterations,
+                           termination=plan.termination, qp_failed=plan.qp_status == "failed",
+                           fallback=plan.fallback, plan_slack=plan.slacks, plan_cop=plan.cop[0],
+                           plan_dcm_offset=plan.dcm_offset, plan_dcm_bounds=plan.dcm_bounds,
+                           plan_footholds=plan.footholds[0])
+        end = (self.tick // self.replan_ticks + 1) * self.replan_ticks
+        while self.tick < end:
+            tick = self.tick
+            if tick % self.record_ticks == 0:
+                self._record()
+            nxt = min(end, (tick // self.step_ticks + 1) * self.step_ticks,
+                      (tick // self.record_ticks + 1) * self.record_ticks)
+            for pt in self._push_ticks:
+                if tick < pt < nxt:
+                    nxt = pt
+            force = force_at(self.pushes, tick * self.h)
+            cmd = plant._commands
+            desired = cmd.cop[min(plant._k, cmd.n_steps - 1)]
+            self.cop = plant.step(force, nxt - tick)
+            self.cop_support = plant.support.copy()
+            self.max_cop_clamp = max(self.max_cop_clamp, float(np.max(np.abs(desired - self.cop))))
+            self.tick = nxt
+            if plant.fallen():
+                self.fell = True
+                self.fall_time = self.time
+                self._record()
+                return
+            if self.tick % self.step_ticks == 0:
+                self._finish_step()
+
+    def _finish_step(self) -> None:
+        st = self.plant.state
+        plan = self.plan
+        landing = plan.footholds[0].copy()
+        dcm_end = st.com[:2] + st.com_vel[:2] / self.omega - landing[:2]
+        bounds = plan.dcm_bounds
+        out = np.maximum(bounds[:, 0] - dcm_end, dcm_end - bounds[:, 1])
+        self.steps.append({
+            "index": self.step_index, "t_end": self.time, "support": self.plant.support.tolist(),
+            "landing": landing.tolist(), "dcm_offset": dcm_end.tolist(), "dcm_bounds": bounds.tolist(),
+            "violation_m": float(max(out.max(), 0.0)),
+        })
+        self.plant.switch_support(landing)
+        self.step_index += 1
+
+    def result(self) -> SimulationResult:
+        if not self.fell:
+            self._record()
+        trajectory = self.traj.arrays()
+        plans = self.plans.arrays()
+        summary = summarize(self.scenario, self.mode, trajectory, plans, self.steps, self.fell, self.fall_time,
+                            self.controller, self.max_cop_clamp, self.pushes)
+        return SimulationResult(self.scenario, self.mode, trajectory, plans, self.steps, summary)
+
+
 def run_ipf(scenario: Scenario, plant_mode: str | None = None, progress: bool = False,
             controller: NMPC | None = None) -> SimulationResult:
     """Run ``scenario`` on the reduced plant; ``plant_mode`` overrides the file's plant."""
-    mode = plant_mode or scenario.plant
-    if mode not in ("ipf", "ipf_ideal"):
-        raise ConfigError(f"plant = {mode!r}: run_ipf runs 'ipf' or 'ipf_ideal'")
-    cfg = scenario.nmpc_config()
-    gait = scenario.gait_with_passages()
-    ctl = controller or NMPC(cfg, gait, scenario.replan_period)
-    cfg = ctl.config
-    h = scenario.plant_options.integration_dt
-    replan_ticks = _ticks(scenario.replan_period, h, "replan_period")
-    step_ticks = _ticks(gait.step_duration, h, "gait.step_duration")
-    record_ticks = _ticks(RECORD_PERIOD, h, "record period")
-    total_ticks = int(round(scenario.duration / h))
-    sx, sy = sole_for(scenario, cfg.cop.x.as_tuple(), cfg.cop.y.as_tuple())
-    plant = IPFPlant(cfg.model, scenario.plant_options, mode, sx, sy)
-
-    side0 = gait.side(0)
-    support = np.array([scenario.start_x, side0 * gait.step_width / 2.0, gait.height(0)])
-    com0, vel0 = periodic_initial_state(gait, cfg.model.omega, support, cfg.model.com_height)
-    plant.reset(com0, vel0, support)
-    omega = cfg.model.omega
-
-    push_ticks = sorted({int(round(p.time / h)) for p in scenario.pushes} | {int(round(p.end / h)) for p in scenario.pushes})
-    traj = Recorder()
-    plans = Recorder()
-    steps: list[dict] = []
-    n_step = 0
-    plan = None
-    fell = False
-    fall_time = None
-    cop = support[:2].copy()
-    cop_support = support.copy()
-    max_clamp = 0.0
-    bar = tqdm(total=round(scenario.duration, 3), unit="sim s", disable=not progress, leave=False,
-               desc=f"{scenario.name} [{mode}]", bar_format="{l_bar}{bar}| {n:.2f}/{total:.2f} s [{elapsed}<{remaining}]")
-    tick = 0
-
-    def record(t: float) -> None:
-        st = plant.state
-        traj.add(t=t, com=st.com, com_vel=st.com_vel, cop=cop, cop_support=cop_support, support=plant.support,
-                 footholds=plan.footholds[0], slack=plan.slacks, angles=st.angles, angle_rates=st.angle_rates,
-                 dcm_offset=plan.dcm_offset, com_ref=plan.com_ref[0], dcm=st.com[:2] + st.com_vel[:2] / omega)
-
-    while tick < total_ticks:
-        t = tick * h
-        if tick % replan_ticks == 0:
-            state = IPFState(plant.state.com.copy(), plant.state.com_vel.copy(), plant.state.angles.copy(),
-                             plant.state.angle_rates.copy())
-            gs = ctl.gait_state(t, plant.support, n_step)
-            plan = ctl.solve(state, gs, t)
-            plant.set_plan(plan, replan_ticks + step_ticks)
-            plans.add(plan_t=t, solve_time_ms=plan.solve_time_ms, sqp_iterations=plan.sqp_iterations,
-                      termination=plan.termination, qp_failed=plan.qp_status == "failed", fallback=plan.fallback,
-                      plan_slack=plan.slacks, plan_cop=plan.cop[0], plan_dcm_offset=plan.dcm_offset,
-                      plan_dcm_bounds=plan.dcm_bounds, plan_footholds=plan.footholds[0])
-        if tick % record_ticks == 0:
-            record(t)
-        # integrate up to the next event
-        nxt = min((tick // replan_ticks + 1) * replan_ticks, (tick // step_ticks + 1) * step_ticks,
-                  (tick // record_ticks + 1) * record_ticks, total_ticks)
-        for pt in push_ticks:
-            if tick < pt < nxt:
-                nxt = pt
-        force = force_at(scenario.pushes, t)
-        desired = plant._commands.cop[min(plant._k, plant._commands.n_steps - 1)]
-        cop = plant.step(force, nxt - tick)
-        cop_support = plant.support.copy()
-        max_clamp = max(max_clamp, float(np.max(np.abs(desired - cop))))
-        tick = nxt
-        bar.update(round((nxt * h) - bar.n, 6))
-        if plant.fallen():
-            fell = True
-            fall_time = tick * h
-            record(tick * h)
-            break
-        if tick % step_ticks == 0:
-            st = plant.state
-            landing = plan.footholds[0].copy()
-            dcm_end = st.com[:2] + st.com_vel[:2] / omega - landing[:2]
-            bounds = plan.dcm_bounds
-            out = np.maximum(bounds[:, 0] - dcm_end, dcm_end - bounds[:, 1])
-            steps.append({
-                "index": n_step, "t_end": tick * h, "support": plant.support.tolist(), "landing": landing.tolist(),
-                "dcm_offset": dcm_end.tolist(), "dcm_bounds": bounds.tolist(),
-                "violation_m": float(max(out.max(), 0.0)),
-            })
-            plant.switch_support(landing)
-            n_step += 1
-    bar.close()
-    if not fell and tick >= total_ticks:
-        record(total_ticks * h)
-
-    trajectory = traj.arrays()
-    plan_arrays = plans.arrays()
-    summary = summarize(scenario, mode, trajectory, plan_arrays, steps, fell, fall_time, ctl, max_clamp)
-    return SimulationResult(scenario, mode, trajectory, plan_arrays, steps, summary)
+    sim = IPFSimulation(scenario, plant_mode, controller)
+    total = int(round(scenario.duration / sim.h))
+    with tqdm(total=round(scenario.duration, 3), unit="sim s", disable=not progress, leave=False,
+              desc=f"{scenario.name} [{sim.mode}]",
+              bar_format="{l_bar}{bar}| {n:.2f}/{total:.2f} s [{elapsed}<{remaining}]") as bar:
+        while sim.tick < total and not sim.fell:
+            sim.control_step()
+            bar.update(round(min(sim.time, scenario.duration) - bar.n, 6))
+    return sim.result()
 
 
 def summarize(scenario: Scenario, mode: str, traj: dict, plans: dict, steps: list, fell: bool,
-              fall_time: float | None, ctl: NMPC, max_clamp: float) -> dict:
+              fall_time: float | None, ctl: NMPC, max_clamp: float, pushes: Sequence[Push]) -> dict:
     """The summary.json keys (DESIGN.md section 4) and diagnostics."""
     slack = np.abs(plans["plan_slack"]).max(axis=1)
     pt = plans["plan_t"]
     # recovery window of a push: from its onset to one step duration after it ends
     T = scenario.gait.step_duration
     in_push = np.zeros(len(pt), bool)
-    for p in scenario.pushes:
+    for p in pushes:
         in_push |= (pt >= p.time) & (pt < p.end + T)
     angles = traj["angles"]
     com = traj["com"]
@@ -174,5 +241,5 @@ def summarize(scenario: Scenario, mode: str, traj: dict, plans: dict, steps: lis
         "height_variation_m": [float(height_dev.min()), float(height_dev.max())],
         "max_cop_clamp_m": float(max_clamp),
         "replan_period": scenario.replan_period,
-        "pushes": [p.model_dump() for p in scenario.pushes],
+        "pushes": [p.model_dump() for p in pushes],
     }
