@@ -1,0 +1,18 @@
+"""Simulations of the NMPC: reduced IPF plant, MuJoCo COMAN, scenarios, Gymnasium envs."""
+
+from gymnasium.envs.registration import register, registry
+
+from .pushes import Push
+from .scenario_config import Scenario, load_scenario
+
+__all__ = ["Push", "Scenario", "load_scenario", "ENV_IDS"]
+__version__ = "0.1.0"
+
+#: Registered environment ids (episodes of 6 s at the default 20 Hz replanning).
+ENV_IDS = {
+    "ipf_env/IPFPush-v0": ("ipf_env.push_env:IPFPushEnv", {}),
+    "ipf_env/IPFPushPointFeet-v0": ("ipf_env.push_env:IPFPushEnv", {"feet": "point"}),
+}
+for _id, (_entry, _kwargs) in ENV_IDS.items():
+    if _id not in registry:
+        register(id=_id, entry_point=_entry, kwargs=_kwargs, max_episode_steps=120)

@@ -110,6 +110,15 @@ class IPFSimulation:
         self.traj = Recorder()
         self.plans = Recorder()
 
+    @property
+    def support(self) -> np.ndarray:
+        """Position of the current stance foot (ankle), m."""
+        return self.plant.support
+
+    def plant_state(self):
+        """The plant's true state (CoM, velocity, body angles and rates); read-only use."""
+        return self.plant.state
+
     def measured_state(self) -> IPFState:
         st = self.plant.state
         return IPFState(st.com.copy(), st.com_vel.copy(), st.angles.copy(), st.angle_rates.copy())
@@ -146,8 +155,9 @@ class IPFSimulation:
             tick = self.tick
             if tick % self.record_ticks == 0:
                 self._record()
-            nxt = min(end, (tick // self.step_ticks + 1) * self.step_ticks,
-                      (tick // self.record_ticks + 1) * self.record_ticks)
+            nxt = min(end, (tick // self.step_ticks + 1) * self.step_ticks)
+            if self.recording:
+                nxt = min(nxt, (tick // self.record_ticks + 1) * self.record_ticks)
             for pt in self._push_ticks:
                 if tick < pt < nxt:
                     nxt = pt

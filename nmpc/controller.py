@@ -48,7 +48,7 @@ class NMPC:
         self.layout = DecisionLayout(config.horizon.n_samples, self.n_f)
         self.pred = PredictionMatrices.build(dt, config.horizon.n_samples)
         self.H = cost_hessian(config, self.layout, self.pred)
-        self._structures: dict[tuple[int, int], tuple[ProblemStructure, QPBuilder]] = {}
+        self._structures: dict[tuple[int, int], tuple[ProblemStructure, QPBuilder | None]] = {}
         self.previous: Plan | None = None
         self.qp_failures = 0
         self.fallbacks = 0
@@ -66,7 +66,8 @@ class NMPC:
         """Replace the cost weights (e.g. a scheduled log-weight adjustment) keeping the warm start."""
         self.config = self.config.with_weights(weights)
         self.H = cost_hessian(self.config, self.layout, self.pred)
-        self._structures = {k: (s, QPBuilder(s, self.H, self.config.sqp.scale)) for k, (s, _) in self._structures.items()}
+        # the QP builders depend on H: rebuilt lazily, for the structures actually used
+        self._structures = {k: (s, None) for k, (s, _) in self._structures.items()}
 
     def gait_state(self, time_in_gait: float, support: np.ndarray, step_index: int | None = None) -> GaitState:
         """The gait state for this controller's horizon (helper for simulations)."""
@@ -74,10 +75,13 @@ class NMPC:
 
     def _structure(self, gs: GaitState) -> tuple[ProblemStructure, QPBuilder]:
         key = (int(round(gs.time_remaining * 1e6)), gs.side)
-        if key not in self._structures:
+        structure, builder = self._structures.get(key, (None, None))
+        if structure is None:
             structure = build_structure(self.config, self.gait, gs.time_remaining, gs.side, self.pred)
-            self._structures[key] = (structure, QPBuilder(structure, self.H, self.config.sqp.scale))
-        return self._structures[key]
+        if builder is None:
+            builder = QPBuilder(structure, self.H, self.config.sqp.scale)
+            self._structures[key] = (structure, builder)
+        return structure, builder
 
     # ------------------------------------------------------------------------------------
     def _warm_start(self, gs: GaitState, t: float) -> tuple[np.ndarray, np.ndarray | None, np.ndarray | None]:

@@ -1,0 +1,320 @@
+"""Gymnasium environments: the NMPC is the controller, the action rescales its weights.
+
+One environment step is one NMPC replan. The action ``a in [-1, 1]^n`` sets the cost
+weights to Table II's values times ``10 ** (a_i * log_range)`` for the weights of group
+``i`` (``adjusted_weights``); ``a = 0`` is exactly the hand-tuned controller. Pushes are
+drawn from ``self.np_random`` at reset (or given as a fixed list); the episode terminates
+when the robot falls and is truncated after ``episode_duration`` (6 s: the registered
+``max_episode_steps`` = 120 at the default 20 Hz replanning).
+
+Observation (float32, every entry clipped to ``[-OBS_BOUND, OBS_BOUND]``)::
+
+    com - support (3)   com velocity (3)   DCM_xy - support (2)   step phase in [0, 1] (1)
+    stance side +-1 (1)   body roll, pitch (2)   their rates (2)   current action (n)
+    planned slacks (4)   planned next foothold - support, xy (2)
+
+Reward, each term also reported as ``info["reward_<term>"]``::
+
+    alive    +alive_bonus while standing
+    velocity -velocity_weight * |v_xy - v_ref|^2      (v_ref = step_length / T along x)
+    upright  -upright_weight * (roll^2 + pitch^2)
+    action   -action_weight * mean(a^2)
+    fall     -fall_penalty on the step the robot falls
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any, Literal, Sequence
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
+
+from nmpc.config import WEIGHT_NAMES, format_validation_error
+from nmpc.exceptions import ConfigError
+from nmpc.gait import GaitConfig
+
+from .pushes import Push
+from .scenario_config import Scenario
+
+#: Every observation entry is clipped to this magnitude (finite bounds for the spaces).
+OBS_BOUND = 10.0
+
+#: Weight groups, one action each, by balance strategy (``adjusted_weights="strategies"``).
+STRATEGY_GROUPS: dict[str, tuple[str, ...]] = {
+    "com": ("alpha_cx", "alpha_cy"),
+    "height": ("alpha_cz",),
+    "hip": ("alpha_theta_r", "alpha_theta_p"),
+    "stepping": ("delta_dx", "delta_dy"),
+    "ankle": ("lambda_xi",),
+}
+
+
+class PushEnvConfig(BaseModel):
+    """Keyword arguments of the push-recovery environments (validated; errors name the kwarg)."""
+
+    model_config = ConfigDict(frozen=True, extra="forbid", arbitrary_types_allowed=True)
+
+    feet: Literal["finite", "point"] = Field("finite", description="finite (box) or point feet")
+    nmpc: str | None = Field(None, description="NMPC config name/path; default finite_feet / point_feet by feet")
+    plant: str = Field("ipf", description="ipf | ipf_ideal (IPFPush) or coman (ComanPush)")
+    walking: bool = Field(False, description="walk forward with step_length instead of stepping in place")
+    step_length: float = Field(0.15, ge=-0.3, le=0.3, description="step length when walking, m")
+    step_duration: float | None = Field(None, gt=0.0, le=1.0, description="T, s; default 0.8 finite / 0.2 point")
+    step_width: float = Field(0.145, gt=0.05, le=0.3, description="step width, m")
+    replan_period: float = Field(0.05, gt=0.0, le=0.1, description="simulated seconds per env step")
+    episode_duration: float = Field(6.0, gt=0.0, le=600.0, description="simulated seconds before truncation")
+    adjusted_weights: str | tuple[str, ...] = Field(
+        "strategies", description="'strategies' (5 groups), 'all' (18 weights) or a list of weight names")
+    log_range: float = Field(1.0, gt=0.0, le=4.0, description="weights span Table II x 10^[-log_range, log_range]")
+    push_force_range: tuple[float, float] = Field((0.0, 200.0), description="push magnitude range, N")
+    push_direction_range: tuple[float, float] = Field((-math.pi, math.pi), description="push direction range, rad (0 = +x)")
+    push_onset_range: tuple[float, float] = Field((1.0, 3.0), description="push onset range, s")
+    push_duration_range: tuple[float, float] = Field((0.1, 0.1), description="push duration range, s")
+    pushes: tuple[Push, ...] | None = Field(None, description="fixed pushes; replaces the random draw")
+    alive_bonus: float = Field(1.0, ge=0.0)
+    velocity_weight: float = Field(0.5, ge=0.0)
+    upright_weight: float = Field(1.0, ge=0.0)
+    action_weight: float = Field(0.05, ge=0.0)
+    fall_penalty: float = Field(50.0, ge=0.0)
+    render_width: int = Field(480, ge=64, le=2048)
+    render_height: int = Field(360, ge=64, le=2048)
+
+    @field_validator("push_force_range", "push_direction_range", "push_onset_range", "push_duration_range")
+    @classmethod
+    def _ordered(cls, v: tuple[float, float]) -> tuple[float, float]:
+        if not (math.isfinite(v[0]) and math.isfinite(v[1]) and v[0] <= v[1]):
+            raise ValueError(f"expected a finite (low, high) with low <= high, got {v}")
+        return v
+
+    @field_validator("adjusted_weights")
+    @classmethod
+    def _weights(cls, v: str | tuple[str, ...]) -> str | tuple[str, ...]:
+        if isinstance(v, str):
+            if v not in ("strategies", "all"):
+                raise ValueError(f"expected 'strategies', 'all' or a list of weight names, got {v!r}")
+            return v
+        unknown = [w for w in v if w not in WEIGHT_NAMES]
+        if unknown or not v:
+            raise ValueError(f"unknown weight names {unknown}; allowed: {list(WEIGHT_NAMES)}")
+        return tuple(v)
+
+    @model_validator(mode="after")
+    def _durations(self) -> "PushEnvConfig":
+        if self.push_duration_range[0] <= 0.0:
+            raise ValueError(f"push_duration_range must be > 0, got {self.push_duration_range}")
+        if self.push_force_range[0] < 0.0:
+            raise ValueError(f"push_force_range must be >= 0, got {self.push_force_range}")
+        return self
+
+    @property
+    def groups(self) -> tuple[tuple[str, ...], ...]:
+        if self.adjusted_weights == "strategies":
+            return tuple(STRATEGY_GROUPS.values())
+        if self.adjusted_weights == "all":
+            return tuple((w,) for w in WEIGHT_NAMES)
+        return tuple((w,) for w in self.adjusted_weights)
+
+    @property
+    def group_names(self) -> tuple[str, ...]:
+        if self.adjusted_weights == "strategies":
+            return tuple(STRATEGY_GROUPS)
+        return tuple(g[0] for g in self.groups)
+
+    def scenario(self, duration: float = 60.0) -> Scenario:
+        T = self.step_duration or (0.8 if self.feet == "finite" else 0.2)
+        gait = GaitConfig(step_duration=T, step_length=self.step_length if self.walking else 0.0,
+                          step_width=self.step_width)
+        nmpc = self.nmpc or ("finite_feet" if self.feet == "finite" else "point_feet")
+        return Scenario(name="push_env", nmpc=nmpc, plant=self.plant, duration=duration, gait=gait,
+                        replan_period=self.replan_period)
+
+
+def parse_env_config(kwargs: dict[str, Any]) -> PushEnvConfig:
+    try:
+        return PushEnvConfig(**kwargs)
+    except ValidationError as e:
+        raise ConfigError(format_validation_error(e, "environment kwargs")) from e
+
+
+class PushRecoveryEnv(gym.Env):
+    """Base class: everything but the simulation (see the module docstring)."""
+
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 20}
+
+    def __init__(self, render_mode: str | None = None, **kwargs: Any) -> None:
+        self.config = parse_env_config(kwargs)
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ConfigError(f"render_mode = {render_mode!r}; allowed: {self.metadata['render_modes']} or None")
+        self.render_mode = render_mode
+        self.sim = self._make_simulation(self.config)
+        self.metadata = {**self.metadata, "render_fps": int(round(1.0 / self.sim.dt))}
+        self._base_weights = self.sim.controller.config.weights
+        n = len(self.config.groups)
+        self.action_space = spaces.Box(-1.0, 1.0, (n,), dtype=np.float32)
+        self.obs_dim = 20 + n
+        self.observation_space = spaces.Box(-OBS_BOUND, OBS_BOUND, (self.obs_dim,), dtype=np.float32)
+        self._action = np.zeros(n)
+        self._applied = None
+        self._fall_reported = False
+        cfg = self.sim.controller.config
+        self._v_ref = np.array([self.sim.gait.step_length / self.sim.gait.step_duration, 0.0])
+        del cfg
+
+    # -- to be provided by subclasses ------------------------------------------------------
+    def _make_simulation(self, config: PushEnvConfig):  # pragma: no cover - abstract
+        raise NotImplementedError
+
+    # -- gymnasium API ---------------------------------------------------------------------
+    @property
+    def dt(self) -> float:
+        """Simulated seconds per env step (as in Gymnasium's MujocoEnv)."""
+        return self.sim.dt
+
+    def weights_for(self, action: np.ndarray):
+        """Table II weights times 10^(a_i log_range) for the weights of group i."""
+        factors = {}
+        for a, group in zip(np.asarray(action, float), self.config.groups):
+            for name in group:
+                factors[name] = 10.0 ** (float(a) * self.config.log_range)
+        return self._base_weights.scaled(factors)
+
+    def draw_pushes(self) -> tuple[Push, ...]:
+        """The episode's pushes: the fixed list, or one push drawn from ``self.np_random``."""
+        c = self.config
+        if c.pushes is not None:
+            return tuple(c.pushes)
+        rng = self.np_random
+        force = rng.uniform(*c.push_force_range)
+        angle = rng.uniform(*c.push_direction_range)
+        onset = rng.uniform(*c.push_onset_range)
+        duration = rng.uniform(*c.push_duration_range)
+        f = (float(force * math.cos(angle)), float(force * math.sin(angle)), 0.0)
+        return (Push(time=float(onset), duration=float(duration), force=f),)
+
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        super().reset(seed=seed)
+        pushes = self.draw_pushes()
+        if options and "pushes" in options:
+            pushes = tuple(Push(**p) if isinstance(p, dict) else p for p in options["pushes"])
+        self.sim.reset(pushes)
+        self._action = np.zeros(self.action_space.shape[0])
+        self._applied = None
+        self._apply_action(self._action)
+        self.last_solve_time_ms = 0.0
+        self._solve_times: list[float] = []
+        self._n_steps = 0
+        return self._observation(), self._info(0.0, {}, False)
+
+    def _apply_action(self, action: np.ndarray) -> None:
+        if self._applied is not None and np.array_equal(action, self._applied):
+            return
+        self.sim.controller.set_weights(self.weights_for(action))
+        self._applied = np.array(action, copy=True)
+
+    def step(self, action):
+        a = np.asarray(action, dtype=np.float64).reshape(self.action_space.shape)
+        if not np.all(np.isfinite(a)):
+            raise ValueError(f"action must be finite, got {a.tolist()}")
+        a = np.clip(a, -1.0, 1.0)
+        self._action = a
+        self._apply_action(a)
+        self.sim.control_step()
+        plan = self.sim.plan
+        self.last_solve_time_ms = plan.solve_time_ms
+        self._solve_times.append(plan.solve_time_ms)
+        self._n_steps += 1
+        fell = self.sim.fell
+        out_of_time = self.sim.time >= self.config.episode_duration - 1e-9
+        episode_end = fell or out_of_time
+        st = self.sim.plant_state()
+        terms = {
+            "alive": 0.0 if fell else self.config.alive_bonus,
+            "velocity": -self.config.velocity_weight * float(np.sum((st.com_vel[:2] - self._v_ref) ** 2)),
+            "upright": -self.config.upright_weight * float(np.sum(st.angles**2)),
+            "action": -self.config.action_weight * float(np.mean(a**2)),
+            "fall": -self.config.fall_penalty if fell else 0.0,
+        }
+        reward = float(sum(terms.values()))
+        obs = self._observation()
+        # truncated at episode_duration (6 s = the registered max_episode_steps at 20 Hz)
+        return obs, reward, bool(fell), bool(out_of_time and not fell), self._info(reward, terms, episode_end)
+
+    def _observation(self) -> np.ndarray:
+        sim = self.sim
+        st = sim.plant_state()
+        support = sim.support
+        plan = sim.plan
+        omega = sim.omega
+        T = sim.gait.step_duration
+        phase = ((sim.time / T) - sim.step_index) if not sim.fell else 1.0
+        if plan is None:
+            slacks = np.zeros(4)
+            d1 = np.zeros(2)
+        else:
+            slacks = plan.slacks
+            d1 = plan.footholds[0, :2] - support[:2]
+        obs = np.concatenate([
+            st.com - support,
+            st.com_vel,
+            st.com[:2] + st.com_vel[:2] / omega - support[:2],
+            [min(max(phase, 0.0), 1.0), float(sim.gait.side(sim.step_index))],
+            st.angles,
+            st.angle_rates,
+            self._action,
+            np.clip(slacks, -1.0, 1.0),
+            d1,
+        ])
+        obs = np.nan_to_num(obs, nan=0.0, posinf=OBS_BOUND, neginf=-OBS_BOUND)
+        return np.clip(obs, -OBS_BOUND, OBS_BOUND).astype(np.float32)
+
+    def _info(self, reward: float, terms: dict[str, float], episode_end: bool) -> dict[str, Any]:
+        """Step info. Wall-clock solve times are only reported at the episode's end (as
+        ``solve_time_ms`` {median, max} over the episode), so that two runs with the same seed
+        give identical step infos (Gymnasium's determinism check); the last solve's time is
+        ``env.unwrapped.last_solve_time_ms``."""
+        sim = self.sim
+        info: dict[str, Any] = {f"reward_{k}": v for k, v in terms.items()}
+        info.update({
+            "time": sim.time,
+            "fallen": bool(sim.fell),
+            "is_success": not sim.fell,
+            "pushes": [p.model_dump() for p in sim.pushes],
+            "qp_failures": int(sim.controller.qp_failures),
+            "step_index": int(sim.step_index),
+            "log_weights": (self._action * self.config.log_range).tolist(),
+        })
+        if episode_end:
+            times = self._solve_times or [0.0]
+            info["solve_time_ms"] = {"median": float(np.median(times)), "max": float(np.max(times))}
+        return info
+
+    def render(self):
+        if self.render_mode != "rgb_array":
+            return None
+        return self._render_rgb()
+
+    def _render_rgb(self) -> np.ndarray:  # pragma: no cover - overridden
+        raise NotImplementedError
+
+
+class IPFPushEnv(PushRecoveryEnv):
+    """Push recovery on the reduced IPF plant (fast). Plant ``ipf`` (default) or ``ipf_ideal``."""
+
+    def _make_simulation(self, config: PushEnvConfig):
+        from .ipf_simulation import IPFSimulation
+
+        if config.plant not in ("ipf", "ipf_ideal"):
+            raise ConfigError(f"plant = {config.plant!r}; IPFPush allows 'ipf' or 'ipf_ideal'")
+        return IPFSimulation(config.scenario(), record=False)
+
+    def _render_rgb(self) -> np.ndarray:
+        from .render_ipf import render_ipf
+
+        return render_ipf(self.sim, self.config.render_width, self.config.render_height)
+
+
+def make_pushes(pushes: Sequence[dict]) -> tuple[Push, ...]:
+    return tuple(Push(**p) for p in pushes)

@@ -1,0 +1,191 @@
+"""Gymnasium environments: API checks, determinism, equivalence with the scenario runner, soak, SB3."""
+
+from __future__ import annotations
+
+import warnings
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import ipf_env
+from ipf_env.ipf_simulation import run_ipf
+from ipf_env.push_env import PushEnvConfig
+from ipf_env.pushes import Push
+from nmpc.exceptions import ConfigError
+
+FAST_IDS = ["ipf_env/IPFPush-v0", "ipf_env/IPFPushPointFeet-v0"]
+
+
+@pytest.mark.parametrize("env_id", FAST_IDS)
+def test_gymnasium_check_env(env_id):
+    """Gymnasium's env checker passes without any warning."""
+    from gymnasium.utils.env_checker import check_env
+
+    env = gym.make(env_id)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        check_env(env.unwrapped, skip_render_check=True)
+    env.close()
+
+
+@pytest.mark.parametrize("env_id", FAST_IDS)
+def test_sb3_check_env(env_id):
+    """Stable-Baselines3's env checker passes without any warning."""
+    from stable_baselines3.common.env_checker import check_env
+
+    env = gym.make(env_id)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        check_env(env.unwrapped, warn=True)
+
+
+def test_make_without_import():
+    """The module:id form imports ipf_env itself."""
+    env = gym.make("ipf_env:ipf_env/IPFPush-v0")
+    assert env.unwrapped.dt == pytest.approx(0.05)
+    assert env.spec.max_episode_steps == 120
+
+
+@pytest.mark.parametrize("env_id", FAST_IDS)
+def test_reset_seed_reproduces_episode(env_id):
+    """reset(seed=s) twice with the same actions gives identical observations, rewards and pushes."""
+    env = gym.make(env_id)
+    rng = np.random.default_rng(0)
+    actions = rng.uniform(-1, 1, size=(40, env.action_space.shape[0])).astype(np.float32)
+    runs = []
+    for _ in range(2):
+        obs, info = env.reset(seed=7)
+        traj = [obs]
+        pushes = info["pushes"]
+        for a in actions:
+            obs, r, term, trunc, info = env.step(a)
+            traj.append(np.append(obs, r))
+            if term or trunc:
+                break
+        runs.append((np.concatenate(traj), pushes))
+    np.testing.assert_array_equal(runs[0][0], runs[1][0])
+    assert runs[0][1] == runs[1][1]
+    obs_other, info_other = env.reset(seed=8)
+    assert info_other["pushes"] != runs[0][1]
+
+
+def test_reward_terms_sum_to_reward():
+    """info['reward_<term>'] sums to the reward at every step, including the falling one."""
+    env = gym.make("ipf_env/IPFPush-v0", pushes=[{"time": 0.5, "duration": 0.2, "force": [400.0, 0.0, 0.0]}])
+    env.reset(seed=0)
+    for _ in range(120):
+        _, r, term, trunc, info = env.step(env.action_space.sample())
+        assert r == pytest.approx(sum(v for k, v in info.items() if k.startswith("reward_")))
+        if term or trunc:
+            break
+    assert term and info["fallen"] and not info["is_success"] and info["reward_fall"] < 0
+    assert "solve_time_ms" in info
+
+
+def test_action_zero_is_the_scenario_runner():
+    """Action 0 reproduces the scenario runner (hand-tuned Table II) for the same pushes."""
+    push = {"time": 1.3, "duration": 0.1, "force": [90.0, 40.0, 0.0]}
+    env = gym.make("ipf_env/IPFPush-v0", pushes=[push])
+    env.reset(seed=0)
+    coms = []
+    for _ in range(120):
+        _, _, term, trunc, info = env.step(np.zeros(5, np.float32))
+        coms.append(env.unwrapped.sim.plant_state().com.copy())
+        if term or trunc:
+            break
+    scenario = PushEnvConfig().scenario(duration=6.0).model_copy(update={"pushes": (Push(**push),)})
+    result = run_ipf(scenario)
+    t = result.trajectory["t"]
+    for k, com in enumerate(coms):
+        i = int(np.argmin(np.abs(t - 0.05 * (k + 1))))
+        np.testing.assert_allclose(result.trajectory["com"][i], com, atol=1e-12)
+    assert result.summary["fell"] == info["fallen"]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("env_id", FAST_IDS)
+def test_soak_random_and_extreme_actions(env_id):
+    """2,000 steps of random and extreme actions: no exception, no NaN, episodes end cleanly."""
+    env = gym.make(env_id)
+    rng = np.random.default_rng(1)
+    obs, _ = env.reset(seed=3)
+    n_episodes = 0
+    for k in range(2000):
+        if k % 3 == 0:
+            a = rng.choice([-1.0, 1.0], size=env.action_space.shape).astype(np.float32)
+        else:
+            a = rng.uniform(-1, 1, size=env.action_space.shape).astype(np.float32)
+        obs, r, term, trunc, info = env.step(a)
+        assert np.all(np.isfinite(obs)) and np.isfinite(r)
+        assert env.observation_space.contains(obs)
+        if term or trunc:
+            n_episodes += 1
+            obs, _ = env.reset()
+    assert n_episodes >= 5
+
+
+@pytest.mark.parametrize("env_id", FAST_IDS)
+def test_ppo_smoke(env_id):
+    """SB3 PPO learns for 256 steps on the environment."""
+    from stable_baselines3 import PPO
+
+    model = PPO("MlpPolicy", gym.make(env_id), n_steps=64, batch_size=32, n_epochs=1, seed=0, device="cpu")
+    model.learn(total_timesteps=256)
+
+
+def test_vector_envs():
+    """gym.make_vec and SB3's SubprocVecEnv both run the environment."""
+    from stable_baselines3.common.env_util import make_vec_env
+    from stable_baselines3.common.vec_env import SubprocVecEnv
+
+    venv = gym.make_vec("ipf_env/IPFPush-v0", num_envs=2, vectorization_mode="sync")
+    venv.reset(seed=0)
+    venv.step(np.zeros((2, 5), np.float32))
+    venv.close()
+    # subprocesses start fresh: the "module:id" form makes them import ipf_env
+    sb = make_vec_env("ipf_env:ipf_env/IPFPush-v0", n_envs=2, vec_env_cls=SubprocVecEnv, seed=0)
+    sb.reset()
+    obs, r, done, info = sb.step(np.zeros((2, 5), np.float32))
+    assert obs.shape == (2, 25)
+    sb.close()
+
+
+@pytest.mark.parametrize("kwargs,fragment", [
+    ({"log_range": -1.0}, "log_range"),
+    ({"adjusted_weights": ["alpha_cx", "nope"]}, "adjusted_weights"),
+    ({"push_force_range": (100.0, 10.0)}, "push_force_range"),
+    ({"feet": "hoof"}, "feet"),
+    ({"plant": "coman"}, "plant"),
+    ({"pushes": [{"time": 1.0, "force": [1.0, 0.0, 0.0]}]}, "pushes.0.duration"),
+    ({"replan_speed": 3}, "replan_speed"),
+])
+def test_bad_kwargs_name_the_field(kwargs, fragment):
+    """Every kwarg is validated; the error names it."""
+    with pytest.raises(ConfigError, match=fragment):
+        gym.make("ipf_env/IPFPush-v0", **kwargs)
+
+
+def test_rgb_render_and_record_video(tmp_path):
+    """render_mode='rgb_array' returns frames, and Gymnasium's RecordVideo writes an MP4."""
+    from gymnasium.wrappers import RecordVideo
+
+    env = gym.make("ipf_env/IPFPush-v0", render_mode="rgb_array", render_width=320, render_height=240)
+    env = RecordVideo(env, str(tmp_path / "videos"), episode_trigger=lambda e: True, disable_logger=True)
+    env.reset(seed=0)
+    frame = env.render()
+    assert frame.shape == (240, 320, 3) and frame.dtype == np.uint8
+    for _ in range(10):
+        env.step(np.zeros(5, np.float32))
+    env.close()
+    assert list((tmp_path / "videos").glob("*.mp4"))
+
+
+def test_weight_groups():
+    """The action maps to Table II x 10^(a log_range) on its group; 'all' adjusts 18 weights."""
+    env = gym.make("ipf_env/IPFPush-v0", log_range=2.0)
+    w = env.unwrapped.weights_for(np.array([0.5, 0, 0, 0, -1.0]))
+    base = env.unwrapped.sim.controller.config.weights
+    assert w.alpha_cx == pytest.approx(10 * 1e4) and w.alpha_cy == pytest.approx(10 * 5e3)
+    assert w.lambda_xi == pytest.approx(5e8 / 100) and w.delta_dx == base.delta_dx
+    assert gym.make("ipf_env/IPFPush-v0", adjusted_weights="all").action_space.shape == (18,)
