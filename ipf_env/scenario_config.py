@@ -53,6 +53,7 @@ class Scenario(BaseModel):
     replan_period: float = Field(0.1, gt=0.0, le=1.0, description="time between NMPC solves, s")
     plant_options: PlantConfig = PlantConfig()
     start_x: float = Field(0.0, description="initial support position along x, m")
+    scene: str | None = Field(None, description="COMAN scene: flat | point_feet | stairs | passage | an MJCF path (default: from feet and terrain)")
 
     @field_validator("nmpc")
     @classmethod

@@ -1,0 +1,86 @@
+"""Analytic inverse kinematics of COMAN's legs and waist.
+
+Leg chain from the pelvis (URDF order): HipSag (y), HipLat (x), HipYaw (z), KneeSag (y),
+AnkLat (x), AnkSag (y). The hip pitch axis comes first; the 0.0496 m lateral offset to the
+roll axis lies along that pitch axis, so the roll-axis centre ``h`` is fixed in the pelvis
+frame, and the three hip axes meet on the thigh axis. The hip yaw is needed even for a
+level foot: with the hip pitched, a roll about the (pitched) hip roll axis also yaws the
+foot (a 5-DoF solution without the yaw twisted the pelvis 6-10 deg on the ground).
+
+Waist: the torso's roll/pitch relative to the pelvis through WaistLat (axis tilted 20 deg
+in the x-z plane), WaistSag and WaistYaw; the yaw cancels the tilted axis' yaw component
+(small-angle map, second-order accurate).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+
+def rot_x(a: float) -> np.ndarray:
+    c, s = math.cos(a), math.sin(a)
+    return np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]])
+
+
+def rot_y(a: float) -> np.ndarray:
+    c, s = math.cos(a), math.sin(a)
+    return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
+
+
+def _wrap(a: float) -> float:
+    return (a + math.pi) % (2.0 * math.pi) - math.pi
+
+
+def rot_z(a: float) -> np.ndarray:
+    c, s = math.cos(a), math.sin(a)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+def leg_ik(p_ankle_pelvis: np.ndarray, R_foot_pelvis: np.ndarray, hip: np.ndarray, L1: float,
+           L2: float) -> tuple[np.ndarray, bool]:
+    """Joint angles [HipSag, HipLat, HipYaw, KneeSag, AnkLat, AnkSag] for an ankle pose (6 DoF).
+
+    Solved from the foot side: the hip centre seen from the ankle in the foot frame,
+    ``r = R_F^T (h - a) = R_y(-q6) R_x(-q5) (R_y(-q4) [0, 0, L1] + [0, 0, L2])``, gives the
+    knee (|r|), ankle roll and ankle pitch; the hip is then the rotation
+    ``R_y(q1) R_x(q2) R_z(q3) = R_F (R_y(q4) R_x(q5) R_y(q6))^T`` (pelvis frame),
+    decomposed in the pitch-roll-yaw order of COMAN's hip.
+
+    Args:
+        p_ankle_pelvis: ankle position in the pelvis frame, m.
+        R_foot_pelvis: foot orientation in the pelvis frame.
+        hip: hip roll-axis centre in the pelvis frame, m.
+        L1, L2: thigh and shank lengths, m.
+
+    Returns the angles and whether the target was reachable (if not, the leg is stretched
+    towards it).
+    """
+    r = R_foot_pelvis.T @ (hip - p_ankle_pelvis)
+    d2 = float(r @ r)
+    cos_k = (d2 - L1 * L1 - L2 * L2) / (2.0 * L1 * L2)
+    reachable = -1.0 <= cos_k <= 1.0
+    cos_k = min(max(cos_k, -1.0), 1.0)
+    q4 = math.acos(cos_k)
+    wx = -L1 * math.sin(q4)
+    wz = L1 * math.cos(q4) + L2
+    q5 = math.asin(min(max(r[1] / wz, -1.0), 1.0))
+    c5 = math.cos(q5)
+    q6 = _wrap(math.atan2(wx, c5 * wz) - math.atan2(r[0], r[2]))
+    N = R_foot_pelvis @ (rot_y(q4) @ rot_x(q5) @ rot_y(q6)).T
+    q2 = math.asin(min(max(-N[1, 2], -1.0), 1.0))
+    q1 = math.atan2(N[0, 2], N[2, 2])
+    q3 = math.atan2(N[1, 0], N[1, 1])
+    return np.array([q1, q2, q3, q4, q5, q6]), reachable
+
+
+def waist_angles(roll: float, pitch: float, lat_axis: np.ndarray) -> np.ndarray:
+    """[WaistLat, WaistSag, WaistYaw] giving the torso a roll and pitch relative to the pelvis."""
+    q_lat = roll / lat_axis[0]
+    return np.array([q_lat, pitch, -lat_axis[2] * q_lat])
+
+
+def level_rotation(yaw: float = 0.0) -> np.ndarray:
+    c, s = math.cos(yaw), math.sin(yaw)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])

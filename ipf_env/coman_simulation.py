@@ -1,0 +1,374 @@
+"""Closed-loop simulation of the NMPC on the MuJoCo COMAN (``plant: coman``).
+
+The NMPC runs on the *measured* state: whole-body CoM (``subtree_com`` of the pelvis) and
+its velocity, torso roll/pitch and rates, the stance foot's ankle position. Between two
+solves the whole-body tracker (``coman_tracking``) turns the plan into joint targets for
+MuJoCo's position servos. Pushes are ``xfrc_applied`` on the pelvis.
+
+Timeline: the robot starts in the ``home`` keyframe (both feet flat, knees bent) and shifts
+its weight in double support onto the first stance foot, reaching the gait's initial DCM
+offset at rest (``weight_shift_duration``, at negative times); the gait starts at t = 0.
+:class:`ComanSimulation` advances one control period per :meth:`control_step`, like
+:class:`~ipf_env.ipf_simulation.IPFSimulation`.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Sequence
+
+import mujoco
+import numpy as np
+from tqdm.auto import tqdm
+
+from nmpc import NMPC, IPFState
+from nmpc.exceptions import ConfigError
+from nmpc.gait import periodic_initial_state
+
+from .coman_model import ComanIndex, index_model, scene_path
+from .coman_tracking import SwingFoot, TrackingConfig, WholeBodyTracker, min_jerk, quintic_step, roll_pitch, swing_height
+from .ipf_simulation import DCM_TOLERANCE, RECORD_PERIOD, summarize
+from .pushes import Push, force_at
+from .results import Recorder, SimulationResult
+from .scenario_config import Scenario
+
+#: Fall criteria: pelvis height above the support, torso tilt, CoM distance from the support.
+FALL_PELVIS_HEIGHT = 0.25  # m
+FALL_TILT = 0.7  # rad
+FALL_DISTANCE = 0.45  # m
+OTHER = {"L": "R", "R": "L"}
+
+
+def default_scene(scenario: Scenario, point_feet: bool) -> str:
+    if scenario.scene:
+        return scenario.scene
+    if point_feet:
+        return "passage" if scenario.passages else "point_feet"
+    if any(h != 0.0 for h in scenario.gait.step_heights):
+        return "stairs"
+    return "flat"
+
+
+class ComanSimulation:
+    """The NMPC in closed loop with the MuJoCo COMAN (see module docstring)."""
+
+    def __init__(self, scenario: Scenario, controller: NMPC | None = None, record: bool = True,
+                 tracking: TrackingConfig | None = None) -> None:
+        self.scenario = scenario
+        self.mode = "coman"
+        cfg = scenario.nmpc_config()
+        point = cfg.cop.x.low == cfg.cop.x.high and cfg.cop.y.low == cfg.cop.y.high
+        self.scene = default_scene(scenario, point)
+        self.model = mujoco.MjModel.from_xml_path(str(scene_path(self.scene)))
+        self.data = mujoco.MjData(self.model)
+        self.ix: ComanIndex = index_model(self.model)
+        key = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_KEY, "home")
+        if key < 0:
+            raise ConfigError(f"scene {self.scene!r} has no 'home' keyframe")
+        self.key = key
+        self.home_qpos = self.model.key_qpos[key].copy()
+        self.home_ctrl = self.model.key_ctrl[key].copy()
+        # The NMPC's pendulum height is the whole-body CoM height of the home posture.
+        kin = mujoco.MjData(self.model)
+        kin.qpos[:] = self.home_qpos
+        mujoco.mj_kinematics(self.model, kin)
+        mujoco.mj_comPos(self.model, kin)
+        self.home_com_height = float(kin.subtree_com[self.ix.root_body][2] - kin.site_xpos[self.ix.sole_site["L"]][2])
+        self.gait = scenario.gait_with_passages()
+        if controller is None:
+            cfg = cfg.model_copy(update={"model": cfg.model.model_copy(update={"com_height": self.home_com_height})})
+            controller = NMPC(cfg, self.gait, scenario.replan_period)
+        self.controller = controller
+        self.omega = controller.config.model.omega
+        self.tracking = tracking or TrackingConfig()
+        self.tracker = WholeBodyTracker(self.model, self.ix, self.tracking, self.home_qpos)
+        h = self.model.opt.timestep
+        self.h = h
+        self.replan_ticks = self._ticks(scenario.replan_period, "replan_period")
+        self.step_ticks = self._ticks(self.gait.step_duration, "gait.step_duration")
+        self.ik_ticks = self._ticks(self.tracking.ik_period, "tracking.ik_period")
+        self.record_ticks = self._ticks(RECORD_PERIOD, "record period")
+        self.recording = record
+        self.frame_callback = None
+        self.reset()
+
+    def _ticks(self, value: float, name: str) -> int:
+        n = int(round(value / self.h))
+        if n < 1 or abs(n * self.h - value) > 1e-9:
+            raise ConfigError(f"{name} = {value} s must be a positive multiple of the physics step {self.h} s")
+        return n
+
+    # ------------------------------------------------------------------------------------
+    @property
+    def dt(self) -> float:
+        return self.replan_ticks * self.h
+
+    @property
+    def time(self) -> float:
+        """Time since the gait started, s (negative during the initial weight shift)."""
+        return self.tick * self.h
+
+    @property
+    def support(self) -> np.ndarray:
+        return self._support
+
+    def stance_side(self, step_index: int) -> str:
+        return "L" if self.gait.side(step_index) > 0 else "R"
+
+    def reset(self, pushes: Sequence[Push] | None = None) -> None:
+        m, d = self.model, self.data
+        mujoco.mj_resetDataKeyframe(m, d, self.key)
+        mujoco.mj_forward(m, d)
+        self.pushes = tuple(self.scenario.pushes if pushes is None else pushes)
+        self.controller.reset()
+        self.tracker.q_target[:] = self.home_qpos
+        self.tracker.com_offset = self.tracker.com_minus_pelvis(self.home_qpos)
+        d.ctrl[:] = self.home_ctrl
+        self.ankle_target = {s: d.site_xpos[self.ix.ankle_site[s]].copy() for s in ("L", "R")}
+        for s in ("L", "R"):
+            self.ankle_target[s][2] -= 0.0
+        self.step_index = 0
+        side = self.stance_side(0)
+        self._support = self._foot_support(side)
+        self.swing = SwingFoot(pos=self.ankle_target[OTHER[side]][:2].copy())
+        self.swing.start = self.ankle_target[OTHER[side]].copy()
+        self.plan = None
+        self.fell = False
+        self.fall_time = None
+        self.steps: list[dict] = []
+        self.traj = Recorder()
+        self.plans = Recorder()
+        self.max_cop_clamp = 0.0
+        shift_ticks = int(round(self.tracking.weight_shift_duration / self.h))
+        self.tick = -shift_ticks
+        self._weight_shift(shift_ticks)
+
+    def _sole_point(self, side: str) -> np.ndarray:
+        """The point on the sole under the ankle's IK target."""
+        p = self.ankle_target[side].copy()
+        p[2] -= self.ix.ankle_to_sole
+        return p
+
+    def _foot_support(self, side: str) -> np.ndarray:
+        d = self.data
+        a = d.site_xpos[self.ix.ankle_site[side]]
+        s = d.site_xpos[self.ix.sole_site[side]]
+        return np.array([a[0], a[1], s[2]])
+
+    def measured_state(self) -> IPFState:
+        m, d = self.model, self.data
+        root = self.ix.root_body
+        mujoco.mj_subtreeVel(m, d)
+        R = d.xmat[self.ix.torso_body].reshape(3, 3)
+        roll, pitch = roll_pitch(R)
+        vel = np.zeros(6)
+        mujoco.mj_objectVelocity(m, d, mujoco.mjtObj.mjOBJ_BODY, self.ix.torso_body, vel, 0)
+        return IPFState(d.subtree_com[root].copy(), d.subtree_linvel[root].copy(), np.array([roll, pitch]),
+                        vel[:2].copy())
+
+    def plant_state(self) -> IPFState:
+        return self.measured_state()
+
+    # ------------------------------------------------------------------------------------
+    def _weight_shift(self, n_ticks: int) -> None:
+        """Double support: move the CoM from the home posture to the gait's initial DCM at rest."""
+        d = self.data
+        cfg = self.controller.config
+        com0 = d.subtree_com[self.ix.root_body].copy()
+        target, _ = periodic_initial_state(self.gait, self.omega, self._support, cfg.model.com_height)
+        q_prev = self.tracker.q_target.copy()
+        for k in range(0, n_ticks, self.ik_ticks):
+            s = (k + self.ik_ticks) / n_ticks
+            com = min_jerk(com0, target, s)
+            q_next = self.tracker.solve(com, np.zeros(2), self.ankle_target).copy()
+            share = 0.5 + 0.5 * min(s, 1.0)  # load moves onto the stance foot
+            weight = np.array([0.0, 0.0, self.tracker.mass * self.tracker.gravity])
+            stance = self.stance_side(0)
+            self.tracker.feedforward({
+                stance: (share * weight, self._sole_point(stance)),
+                OTHER[stance]: ((1.0 - share) * weight, self._sole_point(OTHER[stance])),
+            })
+            self._integrate(q_prev, q_next, min(self.ik_ticks, n_ticks - k), np.zeros(3))
+            q_prev = q_next
+            if self.fell:
+                return
+
+    def _integrate(self, q_prev: np.ndarray, q_next: np.ndarray, n: int, force: np.ndarray) -> None:
+        m, d = self.model, self.data
+        ctrl_prev = d.ctrl.copy()
+        ctrl_next = d.ctrl.copy()
+        self.tracker.ctrl_from_qpos(q_next, ctrl_next, self.tracker.tau_ff)
+        np.clip(ctrl_next, m.actuator_ctrlrange[:, 0], m.actuator_ctrlrange[:, 1], out=ctrl_next)
+        root = self.ix.root_body
+        for k in range(n):
+            d.ctrl[:] = ctrl_prev + (ctrl_next - ctrl_prev) * ((k + 1) / n)
+            d.xfrc_applied[root, :3] = force
+            mujoco.mj_step(m, d)
+            self.tick += 1
+            if self.recording and self.tick % self.record_ticks == 0 and self.tick >= 0 and self.plan is not None:
+                self._record()
+            if self.frame_callback is not None:
+                self.frame_callback(self)
+        d.xfrc_applied[root, :3] = 0.0
+
+    def _fallen(self) -> bool:
+        d = self.data
+        pelvis = d.xpos[self.ix.root_body]
+        R = d.xmat[self.ix.root_body].reshape(3, 3)
+        tilt = math.acos(max(-1.0, min(1.0, R[2, 2])))
+        com = d.subtree_com[self.ix.root_body]
+        far = math.hypot(com[0] - self._support[0], com[1] - self._support[1])
+        bad = not (np.all(np.isfinite(d.qpos)) and np.all(np.isfinite(d.qvel)))
+        return bad or pelvis[2] - self._support[2] < FALL_PELVIS_HEIGHT or tilt > FALL_TILT or far > FALL_DISTANCE
+
+    def measured_cop(self) -> np.ndarray:
+        """CoP of the foot-ground contact forces (xy), or the support if no contact."""
+        m, d = self.model, self.data
+        feet = set(self.ix.foot_geoms["L"]) | set(self.ix.foot_geoms["R"])
+        f6 = np.zeros(6)
+        total, moment = 0.0, np.zeros(2)
+        for i in range(d.ncon):
+            c = d.contact[i]
+            if c.geom1 in feet or c.geom2 in feet:
+                mujoco.mj_contactForce(m, d, i, f6)
+                fz = (c.frame.reshape(3, 3).T @ f6[:3])[2]
+                fz = abs(fz)
+                total += fz
+                moment += fz * c.pos[:2]
+        return moment / total if total > 1e-6 else self._support[:2].copy()
+
+    def _record(self) -> None:
+        st = self.measured_state()
+        plan = self.plan
+        ref, _, _ = plan.sample(self.time - plan.time)
+        self.traj.add(t=self.time, com=st.com, com_vel=st.com_vel, cop=self.measured_cop(), cop_support=self._support,
+                      support=self._support, footholds=plan.footholds[0], slack=plan.slacks, angles=st.angles,
+                      angle_rates=st.angle_rates, dcm_offset=plan.dcm_offset, com_ref=ref[:3],
+                      dcm=st.com[:2] + st.com_vel[:2] / self.omega, pelvis=self.data.xpos[self.ix.root_body].copy(),
+                      swing_target=np.append(self.swing.pos, 0.0), qpos=self.data.qpos.copy())
+
+    # ------------------------------------------------------------------------------------
+    def control_step(self) -> None:
+        """One NMPC solve on the measured state, then track it until the next solve."""
+        if self.fell:
+            return
+        ctl = self.controller
+        t = self.time
+        gs = ctl.gait_state(max(t, 0.0), self._support, self.step_index)
+        plan = ctl.solve(self.measured_state(), gs, t)
+        self.plan = plan
+        if self.recording:
+            self.plans.add(plan_t=t, solve_time_ms=plan.solve_time_ms, sqp_iterations=plan.sqp_iterations,
+                           termination=plan.termination, qp_failed=plan.qp_status == "failed",
+                           fallback=plan.fallback, plan_slack=plan.slacks, plan_cop=plan.cop[0],
+                           plan_dcm_offset=plan.dcm_offset, plan_dcm_bounds=plan.dcm_bounds,
+                           plan_footholds=plan.footholds[0])
+        end = (self.tick // self.replan_ticks + 1) * self.replan_ticks
+        q_prev = self.tracker.q_target.copy()
+        while self.tick < end:
+            n = min(self.ik_ticks, end - self.tick)
+            t_next = (self.tick + n) * self.h
+            q_next = self._targets(t_next, n * self.h).copy()
+            force = force_at(self.pushes, self.tick * self.h)
+            # split the interval at push boundaries so that forces start and stop on time
+            self._integrate(q_prev, q_next, n, force)
+            q_prev = q_next
+            if self._fallen():
+                self.fell = True
+                self.fall_time = self.time
+                if self.recording:
+                    self._record()
+                return
+            if self.tick % self.step_ticks == 0:
+                self._finish_step()
+
+    def _targets(self, t: float, dt: float) -> np.ndarray:
+        """IK solution for the references at time ``t`` (swing foot advanced by ``dt``)."""
+        plan = self.plan
+        pos, _, _ = plan.sample(t - plan.time)
+        tc = self.tracking
+        T = self.gait.step_duration
+        phase = t / T - self.step_index
+        stance = self.stance_side(self.step_index)
+        swing = OTHER[stance]
+        target = plan.footholds[0]
+        if phase > tc.hold_fraction:
+            swing_T = (1.0 - tc.hold_fraction) * T
+            psi = (phase - tc.hold_fraction) / (1.0 - tc.hold_fraction)
+            remaining_xy = max((1.0 - tc.settle_fraction) * swing_T - psi * swing_T + dt, 0.0)
+            sw = self.swing
+            for k in (0, 1):
+                sw.pos[k], sw.vel[k], sw.acc[k] = quintic_step(sw.pos[k], sw.vel[k], sw.acc[k], float(target[k]),
+                                                               remaining_xy, dt)
+            z0 = sw.start[2]
+            z1 = float(target[2]) + self.ix.ankle_to_sole - tc.touchdown_depth
+            z = swing_height(psi, z0, z1, tc.lift)
+            self.ankle_target[swing] = np.array([sw.pos[0], sw.pos[1], z])
+        com_target = pos[:3]
+        if tc.com_feedback > 0.0:
+            com_target = com_target + tc.com_feedback * dt * (pos[:3] - self.data.subtree_com[self.ix.root_body])
+        q = self.tracker.solve(com_target, pos[3:], self.ankle_target)
+        # the planned ground reaction force m (cdd + g), at the planned CoP, on the stance foot
+        k = plan.interval(t - plan.time)
+        F = self.tracker.mass * (plan.com_acc[k] + np.array([0.0, 0.0, self.tracker.gravity]))
+        cop = np.array([plan.cop[k, 0], plan.cop[k, 1], self._support[2]])
+        self.tracker.feedforward({stance: (F, cop)})
+        return q
+
+    def _finish_step(self) -> None:
+        """End of a step: the swing foot becomes the support; record the final DCM offset."""
+        st = self.measured_state()
+        plan = self.plan
+        stance = self.stance_side(self.step_index)
+        landed = OTHER[stance]
+        new_support = self._foot_support(landed)
+        dcm_end = st.com[:2] + st.com_vel[:2] / self.omega - plan.footholds[0, :2]
+        bounds = plan.dcm_bounds
+        out = np.maximum(bounds[:, 0] - dcm_end, dcm_end - bounds[:, 1])
+        self.steps.append({
+            "index": self.step_index, "t_end": self.time, "support": self._support.tolist(),
+            "landing": plan.footholds[0].tolist(), "landed": new_support.tolist(), "dcm_offset": dcm_end.tolist(),
+            "dcm_bounds": bounds.tolist(), "violation_m": float(max(out.max(), 0.0)),
+        })
+        d = self.data
+        self.ankle_target[landed] = d.site_xpos[self.ix.ankle_site[landed]].copy()
+        self._support = new_support
+        self.step_index += 1
+        # the former stance foot becomes the swing foot, lifting from where it stands
+        self.swing = SwingFoot(pos=self.ankle_target[stance][:2].copy())
+        self.swing.start = self.ankle_target[stance].copy()
+
+    def result(self) -> SimulationResult:
+        if not self.fell and self.recording and self.plan is not None:
+            self._record()
+        trajectory = self.traj.arrays()
+        plans = self.plans.arrays()
+        summary = summarize(self.scenario, "coman", trajectory, plans, self.steps, self.fell, self.fall_time,
+                            self.controller, 0.0, self.pushes)
+        summary["scene"] = self.scene
+        summary["nmpc_com_height"] = self.home_com_height
+        return SimulationResult(self.scenario, "coman", trajectory, plans, self.steps, summary)
+
+
+def run_coman(scenario: Scenario, progress: bool = False, video: str | None = None,
+              controller: NMPC | None = None) -> SimulationResult:
+    """Run ``scenario`` on the MuJoCo COMAN; ``video`` renders an MP4 of it."""
+    sim = ComanSimulation(scenario, controller)
+    writer = None
+    if video:
+        from .coman_video import VideoWriter
+
+        writer = VideoWriter(sim, video)
+        sim.frame_callback = writer.maybe_capture
+    total = int(round(scenario.duration / sim.h))
+    try:
+        with tqdm(total=round(scenario.duration, 3), unit="sim s", disable=not progress, leave=False,
+                  desc=f"{scenario.name} [coman]",
+                  bar_format="{l_bar}{bar}| {n:.2f}/{total:.2f} s [{elapsed}<{remaining}]") as bar:
+            while sim.tick < total and not sim.fell:
+                sim.control_step()
+                bar.update(round(min(max(sim.time, 0.0), scenario.duration) - bar.n, 6))
+    finally:
+        if writer is not None:
+            writer.close()
+    return sim.result()

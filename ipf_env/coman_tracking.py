@@ -1,0 +1,177 @@
+"""Whole-body tracking of the NMPC plan on COMAN (DESIGN.md section 5).
+
+Per control tick the plan gives the CoM position and the body (torso) roll/pitch at the
+current time; the gait gives the stance foot (held where it touched down) and the swing
+foot's trajectory to the planned foothold. The pelvis is kept level, its position chosen
+so that the *whole-body* CoM of the kinematic model sits at the planned CoM (the CoM-pelvis
+offset is evaluated on a kinematic copy of the model), the torso is tilted by the waist
+(the upper body is the flywheel), and the legs follow by analytic IK. The joint targets go
+to MuJoCo position servos.
+
+Swing foot: held on the ground for the first ``hold_fraction`` of the step (double
+support), then lifted with a smooth bump of height ``lift`` above the higher of its
+start and landing heights, moving horizontally along an online quintic towards the
+latest planned foothold (re-targeted at every replan, continuous in position, velocity and
+acceleration), arriving ``settle_fraction`` of the swing before touchdown.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import mujoco
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field
+
+from .coman_ik import leg_ik, level_rotation, waist_angles
+from .coman_model import ComanIndex
+
+
+class TrackingConfig(BaseModel):
+    """Options of the whole-body tracking controller."""
+
+    model_config = ConfigDict(frozen=True, extra="forbid")
+
+    ik_period: float = Field(0.01, gt=0.0, le=0.05, description="IK update period, s (joint targets interpolated between)")
+    lift: float = Field(0.05, ge=0.0, le=0.2, description="swing foot lift above the higher support, m")
+    hold_fraction: float = Field(0.2, ge=0.0, lt=0.8, description="fraction of the step before the swing foot lifts")
+    settle_fraction: float = Field(0.1, ge=0.0, lt=0.5, description="fraction of the swing with the foot over its target")
+    touchdown_depth: float = Field(0.002, ge=0.0, le=0.02, description="landing target below the terrain, m (ensures contact)")
+    weight_shift_duration: float = Field(1.2, ge=0.1, le=5.0, description="initial double-support weight shift, s")
+    com_feedback: float = Field(0.0, ge=0.0, le=50.0, description="extra CoM position feedback gain in the IK target, 1/s")
+
+
+def quintic_step(p: float, v: float, a: float, target: float, remaining: float, dt: float) -> tuple[float, float, float]:
+    """Advance by ``dt`` along the quintic from (p, v, a) to (target, 0, 0) in ``remaining`` s."""
+    if remaining <= dt:
+        return target, 0.0, 0.0
+    T = remaining
+    T2, T3, T4, T5 = T * T, T * T * T, T**4, T**5
+    d = target - p
+    # closed-form coefficients of x(t) = p + v t + a/2 t^2 + c3 t^3 + c4 t^4 + c5 t^5
+    c3 = (20 * d - (12 * v) * T - 3 * a * T2) / (2 * T3)
+    c4 = (-30 * d + (16 * v) * T + 3 * a * T2) / (2 * T4)
+    c5 = (12 * d - (6 * v) * T - a * T2) / (2 * T5)
+    t = dt
+    x = p + v * t + 0.5 * a * t * t + c3 * t**3 + c4 * t**4 + c5 * t**5
+    xv = v + a * t + 3 * c3 * t * t + 4 * c4 * t**3 + 5 * c5 * t**4
+    xa = a + 6 * c3 * t + 12 * c4 * t * t + 20 * c5 * t**3
+    return x, xv, xa
+
+
+@dataclass
+class SwingFoot:
+    """Commanded state of the swing foot's ankle (world frame)."""
+
+    pos: np.ndarray
+    vel: np.ndarray = field(default_factory=lambda: np.zeros(2))
+    acc: np.ndarray = field(default_factory=lambda: np.zeros(2))
+    start: np.ndarray | None = None  # ankle position at lift-off
+
+
+class WholeBodyTracker:
+    """Turns plan references into joint targets (see module docstring)."""
+
+    def __init__(self, model: mujoco.MjModel, index: ComanIndex, config: TrackingConfig, home_qpos: np.ndarray) -> None:
+        self.model = model
+        self.ix = index
+        self.config = config
+        self.kin = mujoco.MjData(model)  # kinematic copy for the CoM-pelvis offset
+        self.home = home_qpos.copy()
+        self.q_target = home_qpos.copy()
+        self.com_offset = np.zeros(3)
+        self._R_level = level_rotation()
+        self.reachable = True
+        self.mass = float(np.sum(model.body_mass))
+        self.gravity = float(-model.opt.gravity[2])
+        # dof addresses of the leg and waist joints, and the servo gains of their actuators
+        jnt = model.actuator_trnid[:, 0]
+        self._dof = {s: model.jnt_dofadr[jnt[index.act_leg[s]]] for s in ("L", "R")}
+        self._kp = {s: model.actuator_gainprm[index.act_leg[s], 0].copy() for s in ("L", "R")}
+        self._foot_body = {s: model.site_bodyid[index.ankle_site[s]] for s in ("L", "R")}
+        self._jacp = np.zeros((3, model.nv))
+        self._bias = np.zeros(model.nv)
+        self.tau_ff = {s: np.zeros(6) for s in ("L", "R")}
+
+    def feedforward(self, loads: dict[str, tuple[np.ndarray, np.ndarray]]) -> None:
+        """Leg torques that hold the planned ground reaction forces, for the last IK solution.
+
+        Static balance of MuJoCo's equation of motion, ``qfrc_actuator = qfrc_bias - J^T f``:
+        ``tau = g(q) - J_p(q)^T F`` with ``g`` the gravity torques of the kinematic model
+        (at rest) and ``J_p`` the Jacobian of the foot at the CoP ``p`` where the ground force
+        ``F`` acts. The servos receive it as a shift of their set point (``tau / kp``), so the
+        legs do not sag under the robot's weight.
+        """
+        m, kin = self.model, self.kin
+        mujoco.mj_rne(m, kin, 0, self._bias)  # kin.qvel = 0: gravity only
+        for side in ("L", "R"):
+            dof = self._dof[side]
+            tau = self._bias[dof].copy()
+            if side in loads:
+                F, p = loads[side]
+                mujoco.mj_jac(m, kin, self._jacp, None, p, self._foot_body[side])
+                tau -= self._jacp[:, dof].T @ F
+            self.tau_ff[side] = tau
+
+    def com_minus_pelvis(self, qpos: np.ndarray) -> np.ndarray:
+        """Whole-body CoM minus pelvis position for the configuration ``qpos``."""
+        kin = self.kin
+        kin.qpos[:] = qpos
+        mujoco.mj_kinematics(self.model, kin)
+        mujoco.mj_comPos(self.model, kin)
+        return kin.subtree_com[self.ix.root_body] - kin.xpos[self.ix.root_body]
+
+    def solve(self, com_target: np.ndarray, torso_angles: np.ndarray, ankles: dict[str, np.ndarray]) -> np.ndarray:
+        """Joint configuration (full qpos) putting the CoM, torso and ankles at their targets.
+
+        The CoM-pelvis offset of the previous solution is used, then refreshed (one
+        fixed-point iteration per call; the offset changes slowly).
+        """
+        ix = self.ix
+        q = self.q_target
+        pelvis = com_target - self.com_offset
+        q[0:3] = pelvis
+        q[3:7] = (1.0, 0.0, 0.0, 0.0)
+        q[ix.qpos_waist] = waist_angles(float(torso_angles[0]), float(torso_angles[1]), ix.waist_lat_axis)
+        R = self._R_level
+        ok = True
+        for side in ("L", "R"):
+            sol, reach = leg_ik(ankles[side] - pelvis, R, ix.hip_offset[side], ix.thigh, ix.shank)
+            q[ix.qpos_leg[side]] = sol
+            ok &= reach
+        self.reachable = ok
+        self.com_offset = self.com_minus_pelvis(q)
+        return q
+
+    def ctrl_from_qpos(self, qpos: np.ndarray, ctrl: np.ndarray, tau: dict[str, np.ndarray] | None = None) -> None:
+        """Joint targets (plus feed-forward torques as set-point shifts) into the position servos."""
+        ix = self.ix
+        for side in ("L", "R"):
+            ctrl[ix.act_leg[side]] = qpos[ix.qpos_leg[side]]
+            if tau is not None:
+                ctrl[ix.act_leg[side]] += tau[side] / self._kp[side]
+        ctrl[ix.act_waist] = qpos[ix.qpos_waist]
+
+
+def swing_height(phase: float, z0: float, z1: float, lift: float) -> float:
+    """Ankle height along the swing: minimum-jerk from z0 to z1 plus a bump peaking at
+    ``max(z0, z1) + lift`` at mid-swing (zero velocity at both ends)."""
+    phase = min(max(phase, 0.0), 1.0)
+    base = z0 + (z1 - z0) * smoothstep(phase)
+    bump = 16.0 * phase * phase * (1.0 - phase) * (1.0 - phase)
+    return base + bump * (max(z0, z1) + lift - 0.5 * (z0 + z1))
+
+
+def smoothstep(x: float) -> float:
+    x = min(max(x, 0.0), 1.0)
+    return x * x * x * (10 - 15 * x + 6 * x * x)
+
+
+def min_jerk(a: np.ndarray, b: np.ndarray, s: float) -> np.ndarray:
+    return a + (b - a) * smoothstep(s)
+
+
+def roll_pitch(R: np.ndarray) -> tuple[float, float]:
+    """Roll and pitch (ZYX Euler) of a rotation matrix."""
+    return math.atan2(R[2, 1], R[2, 2]), math.asin(max(-1.0, min(1.0, -R[2, 0])))
