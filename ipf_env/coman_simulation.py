@@ -5,9 +5,10 @@ its velocity, torso roll/pitch and rates, the stance foot's ankle position. Betw
 solves the whole-body tracker (``coman_tracking``) turns the plan into joint targets for
 MuJoCo's position servos. Pushes are ``xfrc_applied`` on the pelvis.
 
-Timeline: the robot starts in the ``home`` keyframe (both feet flat, knees bent) and shifts
-its weight in double support onto the first stance foot, reaching the gait's initial DCM
-offset at rest (``weight_shift_duration``, at negative times); the gait starts at t = 0.
+Timeline: the simulation clock starts at 0 with the robot in the ``home`` keyframe (both
+feet flat, knees bent); it shifts its weight in double support onto the first stance foot,
+reaching the gait's initial DCM offset at rest, and the gait starts at
+``tracking.weight_shift_duration`` (1.2 s). Pushes and outputs use the simulation clock.
 :class:`ComanSimulation` advances one control period per :meth:`control_step`, like
 :class:`~ipf_env.ipf_simulation.IPFSimulation`.
 """
@@ -89,6 +90,7 @@ class ComanSimulation:
         self.ik_ticks = self._ticks(self.tracking.ik_period, "tracking.ik_period")
         self.record_ticks = self._ticks(RECORD_PERIOD, "record period")
         self.recording = record
+        self.shift_ticks = int(round(self.tracking.weight_shift_duration / self.h))
         self.frame_callback = None
         self.reset()
 
@@ -105,6 +107,11 @@ class ComanSimulation:
 
     @property
     def time(self) -> float:
+        """Simulation clock, s: 0 when the robot stands in ``home``; pushes use this clock."""
+        return (self.tick + self.shift_ticks) * self.h
+
+    @property
+    def gait_time(self) -> float:
         """Time since the gait started, s (negative during the initial weight shift)."""
         return self.tick * self.h
 
@@ -139,9 +146,8 @@ class ComanSimulation:
         self.traj = Recorder()
         self.plans = Recorder()
         self.max_cop_clamp = 0.0
-        shift_ticks = int(round(self.tracking.weight_shift_duration / self.h))
-        self.tick = -shift_ticks
-        self._weight_shift(shift_ticks)
+        self.tick = -self.shift_ticks
+        self._weight_shift(self.shift_ticks)
 
     def _sole_point(self, side: str) -> np.ndarray:
         """The point on the sole under the ankle's IK target."""
@@ -169,6 +175,32 @@ class ComanSimulation:
     def plant_state(self) -> IPFState:
         return self.measured_state()
 
+    def estimated_state(self) -> IPFState:
+        """The state the NMPC starts from: the last plan's prediction corrected by the measurement.
+
+        ``x = x_pred + K (x_meas - x_pred)``. For small innovations ``K`` is
+        ``tracking.state_feedback_gain``: with ``K = 1`` (raw measurement) the robot steps in
+        place but diverges when walking, because the measured CoM velocity differs from the
+        plan's by ~2.5 cm/s rms (limb oscillation, impacts: measured while stepping in
+        place), a 5 mm DCM error that the LIP amplifies 39-fold over a 0.8 s step. A push is
+        a large innovation: along each horizontal axis ``K`` rises linearly to 1 between a
+        DCM innovation of ``innovation_low`` and ``innovation_high``, so the NMPC sees it at
+        once. The authors' code used ``K = 0`` (open loop).
+        """
+        meas = self.measured_state()
+        tc = self.tracking
+        K0 = tc.state_feedback_gain
+        plan = self.plan
+        if plan is None or K0 >= 1.0:
+            return meas
+        pos, vel, _ = plan.sample(self.time - plan.time)
+        dcm = np.abs((meas.com[:2] - pos[:2]) + (meas.com_vel[:2] - vel[:2]) / self.omega)
+        ramp = np.clip((dcm - tc.innovation_low) / max(tc.innovation_high - tc.innovation_low, 1e-9), 0.0, 1.0)
+        K = np.array([K0, K0, K0])
+        K[:2] = K0 + (1.0 - K0) * ramp
+        return IPFState(pos[:3] + K * (meas.com - pos[:3]), vel[:3] + K * (meas.com_vel - vel[:3]),
+                        pos[3:] + K0 * (meas.angles - pos[3:]), vel[3:] + K0 * (meas.angle_rates - vel[3:]))
+
     # ------------------------------------------------------------------------------------
     def _weight_shift(self, n_ticks: int) -> None:
         """Double support: move the CoM from the home posture to the gait's initial DCM at rest."""
@@ -181,6 +213,7 @@ class ComanSimulation:
             s = (k + self.ik_ticks) / n_ticks
             com = min_jerk(com0, target, s)
             q_next = self.tracker.solve(com, np.zeros(2), self.ankle_target).copy()
+            force = force_at(self.pushes, self.time)
             share = 0.5 + 0.5 * min(s, 1.0)  # load moves onto the stance foot
             weight = np.array([0.0, 0.0, self.tracker.mass * self.tracker.gravity])
             stance = self.stance_side(0)
@@ -188,7 +221,7 @@ class ComanSimulation:
                 stance: (share * weight, self._sole_point(stance)),
                 OTHER[stance]: ((1.0 - share) * weight, self._sole_point(OTHER[stance])),
             })
-            self._integrate(q_prev, q_next, min(self.ik_ticks, n_ticks - k), np.zeros(3))
+            self._integrate(q_prev, q_next, min(self.ik_ticks, n_ticks - k), force)
             q_prev = q_next
             if self.fell:
                 return
@@ -254,8 +287,8 @@ class ComanSimulation:
             return
         ctl = self.controller
         t = self.time
-        gs = ctl.gait_state(max(t, 0.0), self._support, self.step_index)
-        plan = ctl.solve(self.measured_state(), gs, t)
+        gs = ctl.gait_state(max(self.gait_time, 0.0), self._support, self.step_index)
+        plan = ctl.solve(self.estimated_state(), gs, t)
         self.plan = plan
         if self.recording:
             self.plans.add(plan_t=t, solve_time_ms=plan.solve_time_ms, sqp_iterations=plan.sqp_iterations,
@@ -269,7 +302,7 @@ class ComanSimulation:
             n = min(self.ik_ticks, end - self.tick)
             t_next = (self.tick + n) * self.h
             q_next = self._targets(t_next, n * self.h).copy()
-            force = force_at(self.pushes, self.tick * self.h)
+            force = force_at(self.pushes, self.time)
             # split the interval at push boundaries so that forces start and stop on time
             self._integrate(q_prev, q_next, n, force)
             q_prev = q_next
@@ -283,9 +316,10 @@ class ComanSimulation:
                 self._finish_step()
 
     def _targets(self, t: float, dt: float) -> np.ndarray:
-        """IK solution for the references at time ``t`` (swing foot advanced by ``dt``)."""
+        """IK solution for the references at gait time ``t`` (swing foot advanced by ``dt``)."""
         plan = self.plan
-        pos, _, _ = plan.sample(t - plan.time)
+        elapsed = t + self.shift_ticks * self.h - plan.time
+        pos, _, _ = plan.sample(elapsed)
         tc = self.tracking
         T = self.gait.step_duration
         phase = t / T - self.step_index
@@ -309,7 +343,7 @@ class ComanSimulation:
             com_target = com_target + tc.com_feedback * dt * (pos[:3] - self.data.subtree_com[self.ix.root_body])
         q = self.tracker.solve(com_target, pos[3:], self.ankle_target)
         # the planned ground reaction force m (cdd + g), at the planned CoP, on the stance foot
-        k = plan.interval(t - plan.time)
+        k = plan.interval(elapsed)
         F = self.tracker.mass * (plan.com_acc[k] + np.array([0.0, 0.0, self.tracker.gravity]))
         cop = np.array([plan.cop[k, 0], plan.cop[k, 1], self._support[2]])
         self.tracker.feedforward({stance: (F, cop)})
@@ -360,14 +394,14 @@ def run_coman(scenario: Scenario, progress: bool = False, video: str | None = No
 
         writer = VideoWriter(sim, video)
         sim.frame_callback = writer.maybe_capture
-    total = int(round(scenario.duration / sim.h))
     try:
         with tqdm(total=round(scenario.duration, 3), unit="sim s", disable=not progress, leave=False,
                   desc=f"{scenario.name} [coman]",
                   bar_format="{l_bar}{bar}| {n:.2f}/{total:.2f} s [{elapsed}<{remaining}]") as bar:
-            while sim.tick < total and not sim.fell:
+            bar.update(round(sim.time, 6))
+            while sim.time < scenario.duration - 1e-9 and not sim.fell:
                 sim.control_step()
-                bar.update(round(min(max(sim.time, 0.0), scenario.duration) - bar.n, 6))
+                bar.update(round(min(sim.time, scenario.duration) - bar.n, 6))
     finally:
         if writer is not None:
             writer.close()

@@ -40,6 +40,11 @@ class TrackingConfig(BaseModel):
     touchdown_depth: float = Field(0.002, ge=0.0, le=0.02, description="landing target below the terrain, m (ensures contact)")
     weight_shift_duration: float = Field(1.2, ge=0.1, le=5.0, description="initial double-support weight shift, s")
     com_feedback: float = Field(0.0, ge=0.0, le=50.0, description="extra CoM position feedback gain in the IK target, 1/s")
+    state_feedback_gain: float = Field(
+        0.2, ge=0.0, le=1.0,
+        description="NMPC initial state = prediction + gain (measurement - prediction); 1 = raw measurement")
+    innovation_low: float = Field(0.01, ge=0.0, description="DCM innovation below which the gain is state_feedback_gain, m")
+    innovation_high: float = Field(0.03, gt=0.0, description="DCM innovation above which the measurement is taken whole, m")
 
 
 def quintic_step(p: float, v: float, a: float, target: float, remaining: float, dt: float) -> tuple[float, float, float]:

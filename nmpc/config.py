@@ -172,6 +172,17 @@ class SQPConfig(_Frozen):
     scale: bool = Field(True, description="Jacobi-scale variables and normalise constraint rows")
 
 
+class StrategiesConfig(_Frozen):
+    """Which balance strategies the NMPC may use (the paper's ablations, Sec. IV-B.1).
+
+    The ankle strategy (the CoP inside the foot) is always available to finite feet.
+    """
+
+    hip: bool = Field(True, description="upper-body rotation; false pins thdd (and the angles) at 0")
+    stepping: bool = Field(True, description="foothold adjustment; false pins the footholds to their references")
+    height: bool = Field(True, description="height variation; false holds c_z within 2 mm of its reference")
+
+
 class NMPCConfig(_Frozen):
     """Complete NMPC configuration."""
 
@@ -181,6 +192,7 @@ class NMPCConfig(_Frozen):
     weights: Weights
     cop: CopConfig
     limits: LimitsConfig
+    strategies: StrategiesConfig = StrategiesConfig()
     sqp: SQPConfig = SQPConfig()
 
     def with_weights(self, weights: Weights) -> "NMPCConfig":

@@ -116,6 +116,10 @@ class NMPC:
         if not np.all(np.isfinite(gs.support)):
             raise InvalidStateError(f"gait state field 'support' is not finite: {gs.support.tolist()}")
         start = _time.perf_counter()
+        if not self.config.strategies.hip:  # no upper-body rotation: the flywheel is at rest
+            state = IPFState(state.com, state.com_vel, np.zeros(2), np.zeros(2))
+        else:  # a measured angle beyond its bound would make the first angle rows infeasible
+            state = self._clip_angles(state, gs.side)
         structure, builder = self._structure(gs)
         X0, footholds, landing = self._warm_start(gs, t)
         problem = build_problem(self.config, self.gait, structure, self.H, self.pred, state, gs,
@@ -134,6 +138,17 @@ class NMPC:
                                result.failures, fallback, elapsed_ms)
         self.previous = plan
         return plan
+
+    def _clip_angles(self, state: IPFState, side: int) -> IPFState:
+        lim = self.config.limits
+        roll = lim.roll.as_tuple() if side > 0 else (-lim.roll.high, -lim.roll.low)
+        lo = np.array([roll[0], lim.pitch.low])
+        hi = np.array([roll[1], lim.pitch.high])
+        if np.all(state.angles >= lo) and np.all(state.angles <= hi):
+            return state
+        angles = np.clip(state.angles, lo, hi)
+        rates = np.where(angles != state.angles, 0.0, state.angle_rates)
+        return IPFState(state.com, state.com_vel, angles, rates)
 
     def _make_plan(self, problem: MPCProblem, X: np.ndarray, t: float, iterations: int, termination: float,
                    status: str, failures: int, fallback: bool, elapsed_ms: float) -> Plan:

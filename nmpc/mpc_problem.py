@@ -41,6 +41,8 @@ SLACK_NAMES: tuple[str, ...] = ("xi_xl", "xi_xu", "xi_yl", "xi_yu")
 #: Magnitude bound for variables the paper leaves unbounded (a numerical safeguard).
 _BIG_ACC = 1.0e3  # m/s^2 or rad/s^2
 _BIG_POS = 1.0e3  # m
+#: CoM height band when the height strategy is disabled, m.
+_NO_HEIGHT_BAND = 0.002
 
 
 @dataclass(frozen=True)
@@ -140,6 +142,7 @@ class ProblemStructure:
     cop_sign: np.ndarray
     acc_lb: np.ndarray  # (N_t,) structural lower bounds
     acc_ub: np.ndarray
+    pinned: np.ndarray  # (N_t,) variables fixed at every tick
 
 
 def build_structure(config: NMPCConfig, gait: GaitConfig, time_remaining: float, side: int,
@@ -184,10 +187,11 @@ def build_structure(config: NMPCConfig, gait: GaitConfig, time_remaining: float,
         bounds.append((lo, hi))
         names.append(name)
 
+    band = lim.com_height_band if config.strategies.height else _NO_HEIGHT_BAND
     for i in range(n_h):  # CoM height band around its reference (bounds added per tick)
         r = np.zeros(n_t)
         r[lay.acc(2)] = pred.P_pu[i]
-        add(r, pred.P_ps[i], 2, -lim.com_height_band, lim.com_height_band, f"height[{i}]")
+        add(r, pred.P_ps[i], 2, -band, band, f"height[{i}]")
     # Body angles at the end *and the middle* of every interval: with accelerations of up to
     # tau / I ~ 250 rad/s^2 the angle can overshoot a bound between two samples by several
     # degrees; the midpoint rows catch most of it.
@@ -275,8 +279,18 @@ def build_structure(config: NMPCConfig, gait: GaitConfig, time_remaining: float,
     smax = config.cop.max_slack if config.cop.soft else 0.0
     lb[lay.slack] = [-smax, 0.0, -smax, 0.0]
     ub[lay.slack] = [0.0, smax, 0.0, smax]
+    if not config.strategies.hip:
+        lb[lay.acc(3)] = ub[lay.acc(3)] = 0.0
+        lb[lay.acc(4)] = ub[lay.acc(4)] = 0.0
+    # variables pinned at every tick: structural (lb == ub), foothold heights (terrain), and
+    # the horizontal footholds when stepping is disabled (set to their references per tick)
+    pinned = lb >= ub
+    pinned[lay.foothold(2)] = True
+    if not config.strategies.stepping:
+        pinned[lay.foothold(0)] = True
+        pinned[lay.foothold(1)] = True
 
-    for a in (A_lin, LA, BA, CA, EA, FA, lb, ub):
+    for a in (A_lin, LA, BA, CA, EA, FA, lb, ub, pinned):
         a.setflags(write=False)
     return ProblemStructure(
         layout=lay, time_remaining=time_remaining, side=side,
@@ -284,6 +298,7 @@ def build_structure(config: NMPCConfig, gait: GaitConfig, time_remaining: float,
         E_end=E_end, e_end=e_end, dcm_rows=(ps, pu, vs, vu), A_lin=A_lin,
         lin_state_x=np.array(state_x), lin_channel=np.array(channel), lin_bounds=np.array(bounds),
         lin_names=tuple(names), cop_X=(LA, BA, CA, EA, FA), cop_sign=sign, acc_lb=lb, acc_ub=ub,
+        pinned=pinned,
     )
 
 
@@ -331,7 +346,7 @@ class MPCProblem:
 
     def __post_init__(self) -> None:
         if self.fixed is None:
-            self.fixed = self.lb >= self.ub
+            self.fixed = self.structure.pinned | (self.lb >= self.ub)
 
     @property
     def layout(self) -> DecisionLayout:
@@ -420,7 +435,11 @@ def build_problem(config: NMPCConfig, gait: GaitConfig, structure: ProblemStruct
     ub = structure.acc_ub.copy()
     lb[lay.foothold(2)] = fh_ref[:, 2]
     ub[lay.foothold(2)] = fh_ref[:, 2]
-    if previous_landing is not None:
+    if not config.strategies.stepping:
+        for axis in (0, 1):
+            lb[lay.foothold(axis)] = fh_ref[:, axis]
+            ub[lay.foothold(axis)] = fh_ref[:, axis]
+    elif previous_landing is not None:
         lim = config.limits
         for axis, speed in ((0, lim.landing_speed_x), (1, lim.landing_speed_y)):
             k = lay.foothold(axis).start

@@ -45,8 +45,7 @@ class QPBuilder:
     def __init__(self, structure: ProblemStructure, H: np.ndarray, scale: bool = True) -> None:
         lay = structure.layout
         lb, ub = structure.acc_lb, structure.acc_ub
-        fixed = lb >= ub
-        fixed[lay.foothold(2)] = True  # foothold heights are pinned to the terrain every tick
+        fixed = structure.pinned.copy()
         self.fixed = fixed
         self.free = np.nonzero(~fixed)[0]
         self.scale = scale
@@ -72,7 +71,7 @@ class QPBuilder:
         self.P = np.eye(n)
         # bound rows that can bind: the structural bounds within the open-bound limit, plus
         # the landing-point bounds of the first foothold, which are set per tick
-        d1 = {lay.foothold(0).start, lay.foothold(1).start}
+        d1 = {lay.foothold(0).start, lay.foothold(1).start} - set(np.nonzero(fixed)[0])
         keep_lo = np.array([(lb[k] > -_OPEN_BOUND) or (k in d1) for k in free])
         keep_hi = np.array([(ub[k] < _OPEN_BOUND) or (k in d1) for k in free])
         self._lo_idx = free[keep_lo]

@@ -59,7 +59,9 @@ HIP_HALF_WIDTH = 0.0726  # m: 0.023 + 0.0496, lateral offset of the leg axis
 HOME_ARMS = {"ShSag": 0.0, "ShLat": 0.1, "ShYaw": 0.0, "Elbj": -0.3}  # left arm; right mirrored
 
 # (kp [N m/rad], kv [N m s/rad]) per joint group
-GAINS = {"leg": (600.0, 20.0), "waist": (300.0, 10.0), "arm": (100.0, 3.0), "wrist": (10.0, 0.3)}
+# the waist is stiff: it realises the NMPC's flywheel angle, and a soft waist lagged the plan
+# by ~40 ms, which the closed loop on the measured torso angle turned into a pitch drift
+GAINS = {"leg": (600.0, 20.0), "waist": (1500.0, 60.0), "arm": (100.0, 3.0), "wrist": (10.0, 0.3)}
 LEG = ("HipSag", "HipLat", "HipYaw", "KneeSag", "AnkLat", "AnkSag")
 ARM = ("ShSag", "ShLat", "ShYaw", "Elbj")
 WRIST = ("ForearmPlate", "Wrj1", "Wrj2")

@@ -244,9 +244,9 @@
     </body>
   </worldbody>
   <actuator>
-    <position name="WaistLat" joint="WaistLat" kp="300" kv="10" ctrllimited="true" ctrlrange="-0.5236 0.5235" forcelimited="true" forcerange="-50 50" />
-    <position name="WaistSag" joint="WaistSag" kp="300" kv="10" ctrllimited="true" ctrlrange="-0.3491 0.8727" forcelimited="true" forcerange="-50 50" />
-    <position name="WaistYaw" joint="WaistYaw" kp="300" kv="10" ctrllimited="true" ctrlrange="-1.3963 1.3962" forcelimited="true" forcerange="-50 50" />
+    <position name="WaistLat" joint="WaistLat" kp="1500" kv="60" ctrllimited="true" ctrlrange="-0.5236 0.5235" forcelimited="true" forcerange="-50 50" />
+    <position name="WaistSag" joint="WaistSag" kp="1500" kv="60" ctrllimited="true" ctrlrange="-0.3491 0.8727" forcelimited="true" forcerange="-50 50" />
+    <position name="WaistYaw" joint="WaistYaw" kp="1500" kv="60" ctrllimited="true" ctrlrange="-1.3963 1.3962" forcelimited="true" forcerange="-50 50" />
     <position name="RShSag" joint="RShSag" kp="100" kv="3" ctrllimited="true" ctrlrange="-3.4034 1.6581" forcelimited="true" forcerange="-50 50" />
     <position name="RShLat" joint="RShLat" kp="100" kv="3" ctrllimited="true" ctrlrange="-2.094 0.31415" forcelimited="true" forcerange="-50 50" />
     <position name="RShYaw" joint="RShYaw" kp="100" kv="3" ctrllimited="true" ctrlrange="-1.5708 1.5708" forcelimited="true" forcerange="-50 50" />
