@@ -76,12 +76,13 @@ class ComanSimulation:
         mujoco.mj_comPos(self.model, kin)
         self.home_com_height = float(kin.subtree_com[self.ix.root_body][2] - kin.site_xpos[self.ix.sole_site["L"]][2])
         self.gait = scenario.gait_with_passages()
+        self.tracking = tracking or scenario.tracking_config()
         if controller is None:
-            cfg = cfg.model_copy(update={"model": cfg.model.model_copy(update={"com_height": self.home_com_height})})
+            h = self.home_com_height + self.tracking.com_height_offset
+            cfg = cfg.model_copy(update={"model": cfg.model.model_copy(update={"com_height": h})})
             controller = NMPC(cfg, self.gait, scenario.replan_period)
         self.controller = controller
         self.omega = controller.config.model.omega
-        self.tracking = tracking or TrackingConfig()
         self.tracker = WholeBodyTracker(self.model, self.ix, self.tracking, self.home_qpos)
         h = self.model.opt.timestep
         self.h = h

@@ -9,10 +9,10 @@ offset is evaluated on a kinematic copy of the model), the torso is tilted by th
 to MuJoCo position servos.
 
 Swing foot: held on the ground for the first ``hold_fraction`` of the step (double
-support), then lifted with a smooth bump of height ``lift`` above the higher of its
-start and landing heights, moving horizontally along an online quintic towards the
-latest planned foothold (re-targeted at every replan, continuous in position, velocity and
-acceleration), arriving ``settle_fraction`` of the swing before touchdown.
+support), then lifted to ``lift`` above the higher of its start and landing heights,
+moving horizontally along an online quintic towards the latest planned foothold
+(re-targeted at every replan, continuous in position, velocity and acceleration), arriving
+``settle_fraction`` of the swing before touchdown, and lowered onto it.
 """
 
 from __future__ import annotations
@@ -36,9 +36,12 @@ class TrackingConfig(BaseModel):
     ik_period: float = Field(0.01, gt=0.0, le=0.05, description="IK update period, s (joint targets interpolated between)")
     lift: float = Field(0.05, ge=0.0, le=0.2, description="swing foot lift above the higher support, m")
     hold_fraction: float = Field(0.2, ge=0.0, lt=0.8, description="fraction of the step before the swing foot lifts")
-    settle_fraction: float = Field(0.1, ge=0.0, lt=0.5, description="fraction of the swing with the foot over its target")
+    settle_fraction: float = Field(0.2, ge=0.0, lt=0.5, description="fraction of the swing with the foot over its target")
     touchdown_depth: float = Field(0.002, ge=0.0, le=0.02, description="landing target below the terrain, m (ensures contact)")
-    weight_shift_duration: float = Field(1.2, ge=0.1, le=5.0, description="initial double-support weight shift, s")
+    weight_shift_duration: float = Field(1.2, ge=0.0, le=5.0, description="initial double-support weight shift, s (0: start stepping at once, as point feet must)")
+    com_height_offset: float = Field(
+        0.0, ge=-0.1, le=0.02,
+        description="NMPC h_c_ref = CoM height of the home posture + this, m (negative: more knee bend)")
     com_feedback: float = Field(0.0, ge=0.0, le=50.0, description="extra CoM position feedback gain in the IK target, 1/s")
     state_feedback_gain: float = Field(
         0.2, ge=0.0, le=1.0,
@@ -159,13 +162,18 @@ class WholeBodyTracker:
         ctrl[ix.act_waist] = qpos[ix.qpos_waist]
 
 
-def swing_height(phase: float, z0: float, z1: float, lift: float) -> float:
-    """Ankle height along the swing: minimum-jerk from z0 to z1 plus a bump peaking at
-    ``max(z0, z1) + lift`` at mid-swing (zero velocity at both ends)."""
+def swing_height(phase: float, z0: float, z1: float, lift: float, rise: float = 0.3) -> float:
+    """Ankle height along the swing: up from z0 to ``max(z0, z1) + lift`` over the first
+    ``rise`` of the swing, level, then down to z1 over the last ``rise`` (minimum-jerk
+    blends, zero vertical velocity at lift-off, apex and touchdown). Lifting before moving
+    keeps the toe clear of stair risers."""
     phase = min(max(phase, 0.0), 1.0)
-    base = z0 + (z1 - z0) * smoothstep(phase)
-    bump = 16.0 * phase * phase * (1.0 - phase) * (1.0 - phase)
-    return base + bump * (max(z0, z1) + lift - 0.5 * (z0 + z1))
+    top = max(z0, z1) + lift
+    if phase < rise:
+        return z0 + (top - z0) * smoothstep(phase / rise)
+    if phase > 1.0 - rise:
+        return top + (z1 - top) * smoothstep((phase - (1.0 - rise)) / rise)
+    return top
 
 
 def smoothstep(x: float) -> float:

@@ -53,6 +53,7 @@ class Scenario(BaseModel):
     replan_period: float = Field(0.1, gt=0.0, le=1.0, description="time between NMPC solves, s")
     plant_options: PlantConfig = PlantConfig()
     start_x: float = Field(0.0, description="initial support position along x, m")
+    tracking: dict[str, Any] = Field(default_factory=dict, description="COMAN whole-body tracking options (TrackingConfig)")
     scene: str | None = Field(None, description="COMAN scene: flat | point_feet | stairs | passage | an MJCF path (default: from feet and terrain)")
 
     @field_validator("nmpc")
@@ -66,6 +67,15 @@ class Scenario(BaseModel):
             return self.gait
         offsets = tuple((p.start_x, p.end_x, p.com_height_offset) for p in self.passages)
         return self.gait.model_copy(update={"com_height_offsets": offsets})
+
+    def tracking_config(self):
+        """The COMAN tracking options, validated (errors name the field)."""
+        from ipf_env.coman_tracking import TrackingConfig
+
+        try:
+            return TrackingConfig(**self.tracking)
+        except ValidationError as e:
+            raise ConfigError(format_validation_error(e, f"scenario {self.name!r} tracking")) from e
 
     def nmpc_config(self) -> NMPCConfig:
         base = load_nmpc_config(self.nmpc)
