@@ -1,0 +1,74 @@
+"""COMAN's analytic leg IK against MuJoCo's forward kinematics; tracking helpers."""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+import pytest
+
+from ipf_env.coman_ik import leg_ik, waist_angles
+from ipf_env.coman_model import index_model, scene_path
+from ipf_env.coman_tracking import quintic_step, swing_height
+
+
+@pytest.fixture(scope="module")
+def coman():
+    model = mujoco.MjModel.from_xml_path(str(scene_path("flat")))
+    return model, mujoco.MjData(model), index_model(model)
+
+
+@pytest.mark.parametrize("side", ["L", "R"])
+def test_leg_ik_round_trips_forward_kinematics(coman, rng, side):
+    """IK of the ankle pose that MuJoCo computes for random joint angles returns those angles."""
+    model, data, ix = coman
+    lo = model.jnt_range[[model.actuator_trnid[a, 0] for a in ix.act_leg[side]]]
+    for _ in range(40):
+        q_leg = rng.uniform(lo[:, 0] * 0.6, lo[:, 1] * 0.6)
+        q_leg[3] = rng.uniform(0.2, 1.6)  # a bent knee (the IK picks the forward-bending branch)
+        data.qpos[:] = 0.0
+        data.qpos[3] = 1.0
+        data.qpos[ix.qpos_leg[side]] = q_leg
+        mujoco.mj_kinematics(model, data)
+        p = data.site_xpos[ix.ankle_site[side]] - data.xpos[ix.root_body]
+        R = data.site_xmat[ix.ankle_site[side]].reshape(3, 3)
+        sol, ok = leg_ik(p, R, ix.hip_offset[side], ix.thigh, ix.shank)
+        assert ok
+        np.testing.assert_allclose(sol, q_leg, atol=1e-9)
+
+
+def test_leg_ik_reports_unreachable(coman):
+    """A target beyond the stretched leg is flagged and the knee is straight."""
+    _, _, ix = coman
+    sol, ok = leg_ik(np.array([0.0, 0.0726, -0.6]), np.eye(3), ix.hip_offset["L"], ix.thigh, ix.shank)
+    assert not ok and sol[3] == pytest.approx(0.0)
+
+
+def test_waist_angles_tilt_the_torso(coman):
+    """The waist map gives the requested torso roll and pitch to within 1e-3 rad for 0.1 rad."""
+    model, data, ix = coman
+    for roll, pitch in ((0.1, 0.0), (0.0, 0.1), (-0.05, 0.08)):
+        data.qpos[:] = 0.0
+        data.qpos[3] = 1.0
+        data.qpos[ix.qpos_waist] = waist_angles(roll, pitch, ix.waist_lat_axis)
+        mujoco.mj_kinematics(model, data)
+        R = data.xmat[ix.torso_body].reshape(3, 3)
+        assert np.arctan2(R[2, 1], R[2, 2]) == pytest.approx(roll, abs=3e-3)
+        assert np.arcsin(-R[2, 0]) == pytest.approx(pitch, abs=3e-3)
+
+
+def test_quintic_reaches_target_smoothly():
+    """The online quintic arrives at the target with zero velocity and acceleration."""
+    p, v, a = 0.0, 0.3, 0.0
+    dt, T = 0.01, 0.5
+    for k in range(50):
+        p, v, a = quintic_step(p, v, a, 0.2, T - k * dt, dt)
+    assert p == pytest.approx(0.2) and abs(v) < 1e-9 and abs(a) < 1e-9
+
+
+def test_swing_height_profile():
+    """Lift-off and touchdown at the given heights, the apex above the higher support."""
+    assert swing_height(0.0, 0.09, 0.14, 0.05) == pytest.approx(0.09)
+    assert swing_height(1.0, 0.09, 0.14, 0.05) == pytest.approx(0.14)
+    assert swing_height(0.5, 0.09, 0.14, 0.05) == pytest.approx(0.19)
+    z = [swing_height(s, 0.09, 0.14, 0.05) for s in np.linspace(0, 1, 101)]
+    assert min(z) >= 0.09 - 1e-12

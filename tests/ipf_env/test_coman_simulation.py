@@ -1,0 +1,54 @@
+"""COMAN closed loop: the robot steps without falling; a push beyond its limits is a clean fall."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from ipf_env.coman_simulation import ComanSimulation, run_coman
+from ipf_env.pushes import Push
+from ipf_env.scenario_config import load_scenario, parse_scenario
+
+
+def short(duration, pushes=(), **gait):
+    return parse_scenario({"nmpc": "finite_feet", "plant": "coman", "duration": duration, "replan_period": 0.05,
+                           "gait": {"step_duration": 0.8, "step_length": 0.0, "step_width": 0.145, **gait},
+                           "pushes": [p.model_dump() for p in pushes]})
+
+
+@pytest.mark.slow
+def test_stepping_in_place_does_not_fall():
+    """A few seconds of stepping in place: no fall, steps taken, the stance foot alternates."""
+    r = run_coman(short(4.4))
+    s = r.summary
+    assert not s["fell"] and s["steps"] == 4 and s["qp_failures"] == 0
+    ys = [st["landed"][1] for st in r.steps]
+    assert all(np.sign(ys[i]) != np.sign(ys[i + 1]) for i in range(len(ys) - 1))
+    assert np.all(np.isfinite(r.trajectory["com"]))
+
+
+def test_weight_shift_reaches_the_initial_dcm():
+    """After the double-support weight shift the CoM is over the first stance foot, at rest."""
+    sim = ComanSimulation(short(2.0))
+    st = sim.measured_state()
+    assert st.com[1] == pytest.approx(0.0726 - 0.145 / (1 + np.exp(sim.omega * 0.8)), abs=0.006)
+    assert np.linalg.norm(st.com_vel[:2]) < 0.05
+    assert sim.gait_time == pytest.approx(0.0) and sim.time == pytest.approx(1.2)
+
+
+@pytest.mark.slow
+def test_large_push_is_a_clean_fall():
+    """A 600 N push falls the robot: reported as a fall, no exception, no NaN in the outputs."""
+    r = run_coman(short(4.0, (Push(time=2.4, duration=0.1, force=(600.0, 0.0, 0.0)),)))
+    assert r.summary["fell"] and 2.4 < r.summary["fall_time"] < 4.0
+    for key in ("com", "com_vel", "angles"):
+        assert np.all(np.isfinite(r.trajectory[key]))
+
+
+def test_shipped_coman_scenarios_load():
+    """Every shipped COMAN scenario validates, including its tracking options."""
+    for name in ("coman_step_in_place", "coman_walk", "coman_push_step_in_place", "coman_stairs",
+                 "coman_passage_point_feet"):
+        sc = load_scenario(name)
+        assert sc.plant == "coman"
+        sc.tracking_config()
