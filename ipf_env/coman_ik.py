@@ -38,7 +38,7 @@ def rot_z(a: float) -> np.ndarray:
     return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
 
 
-def leg_ik(p_ankle_pelvis: np.ndarray, R_foot_pelvis: np.ndarray, hip: np.ndarray, L1: float,
+def leg_ik(p_ankle_pelvis: np.ndarray, R_foot_pelvis: np.ndarray | None, hip: np.ndarray, L1: float,
            L2: float) -> tuple[np.ndarray, bool]:
     """Joint angles [HipSag, HipLat, HipYaw, KneeSag, AnkLat, AnkSag] for an ankle pose (6 DoF).
 
@@ -50,14 +50,15 @@ def leg_ik(p_ankle_pelvis: np.ndarray, R_foot_pelvis: np.ndarray, hip: np.ndarra
 
     Args:
         p_ankle_pelvis: ankle position in the pelvis frame, m.
-        R_foot_pelvis: foot orientation in the pelvis frame.
+        R_foot_pelvis: foot orientation in the pelvis frame (None: the identity, a level foot
+            under a level pelvis; the fast path used while walking).
         hip: hip roll-axis centre in the pelvis frame, m.
         L1, L2: thigh and shank lengths, m.
 
     Returns the angles and whether the target was reachable (if not, the leg is stretched
     towards it).
     """
-    r = R_foot_pelvis.T @ (hip - p_ankle_pelvis)
+    r = hip - p_ankle_pelvis if R_foot_pelvis is None else R_foot_pelvis.T @ (hip - p_ankle_pelvis)
     d2 = float(r @ r)
     cos_k = (d2 - L1 * L1 - L2 * L2) / (2.0 * L1 * L2)
     reachable = -1.0 <= cos_k <= 1.0
@@ -68,6 +69,12 @@ def leg_ik(p_ankle_pelvis: np.ndarray, R_foot_pelvis: np.ndarray, hip: np.ndarra
     q5 = math.asin(min(max(r[1] / wz, -1.0), 1.0))
     c5 = math.cos(q5)
     q6 = _wrap(math.atan2(wx, c5 * wz) - math.atan2(r[0], r[2]))
+    if R_foot_pelvis is None:  # N = R_y(-q6) R_x(-q5) R_y(-q4), its entries written out
+        c4, s4, s5, c6, s6 = math.cos(q4), math.sin(q4), math.sin(q5), math.cos(q6), math.sin(q6)
+        q1 = math.atan2(-c6 * s4 - s6 * c5 * c4, c6 * c5 * c4 - s6 * s4)
+        q2 = math.asin(min(max(-s5 * c4, -1.0), 1.0))
+        q3 = math.atan2(s5 * s4, c5)
+        return np.array([q1, q2, q3, q4, q5, q6]), reachable
     N = R_foot_pelvis @ (rot_y(q4) @ rot_x(q5) @ rot_y(q6)).T
     q2 = math.asin(min(max(-N[1, 2], -1.0), 1.0))
     q1 = math.atan2(N[0, 2], N[2, 2])

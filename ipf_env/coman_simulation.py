@@ -228,32 +228,38 @@ class ComanSimulation:
                 return
 
     def _integrate(self, q_prev: np.ndarray, q_next: np.ndarray, n: int, force: np.ndarray) -> None:
+        """``n`` physics steps with the servo set points ramped linearly to ``q_next``."""
         m, d = self.model, self.data
-        ctrl_prev = d.ctrl.copy()
         ctrl_next = d.ctrl.copy()
         self.tracker.ctrl_from_qpos(q_next, ctrl_next, self.tracker.tau_ff)
         np.clip(ctrl_next, m.actuator_ctrlrange[:, 0], m.actuator_ctrlrange[:, 1], out=ctrl_next)
+        delta = (ctrl_next - d.ctrl) / n
         root = self.ix.root_body
-        for k in range(n):
-            d.ctrl[:] = ctrl_prev + (ctrl_next - ctrl_prev) * ((k + 1) / n)
+        pushed = bool(np.any(force))
+        if pushed:
             d.xfrc_applied[root, :3] = force
+        record = self.recording and self.plan is not None
+        for _ in range(n):
+            d.ctrl += delta
             mujoco.mj_step(m, d)
             self.tick += 1
-            if self.recording and self.tick % self.record_ticks == 0 and self.tick >= 0 and self.plan is not None:
+            if record and self.tick % self.record_ticks == 0 and self.tick >= 0:
                 self._record()
             if self.frame_callback is not None:
                 self.frame_callback(self)
-        d.xfrc_applied[root, :3] = 0.0
+        if pushed:
+            d.xfrc_applied[root, :3] = 0.0
 
     def _fallen(self) -> bool:
         d = self.data
-        pelvis = d.xpos[self.ix.root_body]
-        R = d.xmat[self.ix.root_body].reshape(3, 3)
-        tilt = math.acos(max(-1.0, min(1.0, R[2, 2])))
-        com = d.subtree_com[self.ix.root_body]
-        far = math.hypot(com[0] - self._support[0], com[1] - self._support[1])
-        bad = not (np.all(np.isfinite(d.qpos)) and np.all(np.isfinite(d.qvel)))
-        return bad or pelvis[2] - self._support[2] < FALL_PELVIS_HEIGHT or tilt > FALL_TILT or far > FALL_DISTANCE
+        root = self.ix.root_body
+        com = d.subtree_com[root]
+        cx, cy = float(com[0]), float(com[1])
+        if not math.isfinite(float(d.qvel.sum()) + cx + cy):
+            return True
+        tilt = math.acos(max(-1.0, min(1.0, float(d.xmat[root, 8]))))
+        far = math.hypot(cx - self._support[0], cy - self._support[1])
+        return float(d.xpos[root, 2]) - self._support[2] < FALL_PELVIS_HEIGHT or tilt > FALL_TILT or far > FALL_DISTANCE
 
     def measured_cop(self) -> np.ndarray:
         """CoP of the foot-ground contact forces (xy), or the support if no contact."""

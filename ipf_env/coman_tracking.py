@@ -142,10 +142,9 @@ class WholeBodyTracker:
         q[0:3] = pelvis
         q[3:7] = (1.0, 0.0, 0.0, 0.0)
         q[ix.qpos_waist] = waist_angles(float(torso_angles[0]), float(torso_angles[1]), ix.waist_lat_axis)
-        R = self._R_level
-        ok = True
+        ok = True  # pelvis and feet level: the identity fast path of leg_ik
         for side in ("L", "R"):
-            sol, reach = leg_ik(ankles[side] - pelvis, R, ix.hip_offset[side], ix.thigh, ix.shank)
+            sol, reach = leg_ik(ankles[side] - pelvis, None, ix.hip_offset[side], ix.thigh, ix.shank)
             q[ix.qpos_leg[side]] = sol
             ok &= reach
         self.reachable = ok

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -82,20 +83,24 @@ class Plan:
         """Index of the interval containing ``elapsed`` seconds after the plan (clipped)."""
         return int(min(max(np.floor(elapsed / self.dt + 1e-9), 0), self.layout.n_h - 1))
 
+    @cached_property
+    def _interval_starts(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Positions and velocities of the 5 channels at the start of each interval, and the inputs."""
+        u = self.inputs
+        x0 = np.array([self.state.channel(c)[0] for c in range(5)])
+        v0 = np.array([self.state.channel(c)[1] for c in range(5)])
+        vel = v0 + np.vstack([np.zeros((1, 5)), np.cumsum(u, axis=0)[:-1]]) * self.dt
+        incr = vel * self.dt + 0.5 * u * self.dt * self.dt
+        pos = x0 + np.vstack([np.zeros((1, 5)), np.cumsum(incr, axis=0)[:-1]])
+        return pos, vel, u
+
     def sample(self, elapsed: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Planned positions, velocities and accelerations of the 5 channels ``elapsed`` after the plan.
 
         Past the horizon the last acceleration is held.
         """
-        u = self.inputs
+        pos, vel, u = self._interval_starts
         q = self.interval(elapsed)
         tau = elapsed - q * self.dt
-        x0 = np.array([self.state.channel(c)[0] for c in range(5)])
-        v0 = np.array([self.state.channel(c)[1] for c in range(5)])
-        # state at the start of interval q, by exact integration of the piecewise-constant input
-        before = u[:q]
-        k = np.arange(q)[:, None]
-        pos = x0 + v0 * q * self.dt + (before * self.dt * self.dt * (q - k - 0.5)).sum(axis=0)
-        vel = v0 + before.sum(axis=0) * self.dt
         a = u[q]
-        return pos + vel * tau + 0.5 * a * tau * tau, vel + a * tau, a
+        return pos[q] + vel[q] * tau + 0.5 * a * tau * tau, vel[q] + a * tau, a

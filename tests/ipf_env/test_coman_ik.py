@@ -72,3 +72,13 @@ def test_swing_height_profile():
     assert swing_height(0.5, 0.09, 0.14, 0.05) == pytest.approx(0.19)
     z = [swing_height(s, 0.09, 0.14, 0.05) for s in np.linspace(0, 1, 101)]
     assert min(z) >= 0.09 - 1e-12
+
+
+def test_level_fast_path_matches_general_ik(coman, rng):
+    """The identity-rotation fast path equals the general solution for level targets."""
+    _, _, ix = coman
+    for _ in range(30):
+        p = np.array([rng.uniform(-0.15, 0.15), 0.0726 + rng.uniform(-0.08, 0.08), -rng.uniform(0.28, 0.4)])
+        a, _ = leg_ik(p, None, ix.hip_offset["L"], ix.thigh, ix.shank)
+        b, _ = leg_ik(p, np.eye(3), ix.hip_offset["L"], ix.thigh, ix.shank)
+        np.testing.assert_allclose(a, b, atol=1e-12)
