@@ -12,6 +12,7 @@ __version__ = "0.1.0"
 ENV_IDS = {
     "ipf_env/IPFPush-v0": ("ipf_env.push_env:IPFPushEnv", {}),
     "ipf_env/IPFPushPointFeet-v0": ("ipf_env.push_env:IPFPushEnv", {"feet": "point"}),
+    "ipf_env/ComanPush-v0": ("ipf_env.push_env:ComanPushEnv", {}),
 }
 for _id, (_entry, _kwargs) in ENV_IDS.items():
     if _id not in registry:

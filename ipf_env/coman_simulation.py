@@ -120,6 +120,11 @@ class ComanSimulation:
     def support(self) -> np.ndarray:
         return self._support
 
+    @property
+    def phase(self) -> float:
+        """Fraction of the current step elapsed (0 during the weight shift)."""
+        return max(self.gait_time / self.gait.step_duration - self.step_index, 0.0)
+
     def stance_side(self, step_index: int) -> str:
         return "L" if self.gait.side(step_index) > 0 else "R"
 

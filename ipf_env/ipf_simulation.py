@@ -115,6 +115,11 @@ class IPFSimulation:
         """Position of the current stance foot (ankle), m."""
         return self.plant.support
 
+    @property
+    def phase(self) -> float:
+        """Fraction of the current step elapsed, in [0, 1)."""
+        return self.time / self.gait.step_duration - self.step_index
+
     def plant_state(self):
         """The plant's true state (CoM, velocity, body angles and rates); read-only use."""
         return self.plant.state

@@ -71,7 +71,7 @@ class PushEnvConfig(BaseModel):
     log_range: float = Field(1.0, gt=0.0, le=4.0, description="weights span Table II x 10^[-log_range, log_range]")
     push_force_range: tuple[float, float] = Field((0.0, 200.0), description="push magnitude range, N")
     push_direction_range: tuple[float, float] = Field((-math.pi, math.pi), description="push direction range, rad (0 = +x)")
-    push_onset_range: tuple[float, float] = Field((1.0, 3.0), description="push onset range, s")
+    push_onset_range: tuple[float, float] = Field((1.5, 3.5), description="push onset range (simulation clock), s")
     push_duration_range: tuple[float, float] = Field((0.1, 0.1), description="push duration range, s")
     pushes: tuple[Push, ...] | None = Field(None, description="fixed pushes; replaces the random draw")
     alive_bonus: float = Field(1.0, ge=0.0)
@@ -249,7 +249,7 @@ class PushRecoveryEnv(gym.Env):
         plan = sim.plan
         omega = sim.omega
         T = sim.gait.step_duration
-        phase = ((sim.time / T) - sim.step_index) if not sim.fell else 1.0
+        phase = sim.phase if not sim.fell else 1.0
         if plan is None:
             slacks = np.zeros(4)
             d1 = np.zeros(2)
@@ -316,5 +316,39 @@ class IPFPushEnv(PushRecoveryEnv):
         return render_ipf(self.sim, self.config.render_width, self.config.render_height)
 
 
-def make_pushes(pushes: Sequence[dict]) -> tuple[Push, ...]:
-    return tuple(Push(**p) for p in pushes)
+class ComanPushEnv(PushRecoveryEnv):
+    """Push recovery on the MuJoCo COMAN (finite feet, stepping in place by default).
+
+    The clock starts with the robot standing; the reset runs the 1.2 s double-support
+    weight shift, so the first step happens at t = 1.2 s. ``render_mode="rgb_array"`` renders
+    headless (``MUJOCO_GL=egl``) from a camera that follows the CoM, with the push drawn as
+    a red arrow.
+    """
+
+    def __init__(self, render_mode: str | None = None, **kwargs: Any) -> None:
+        kwargs.setdefault("plant", "coman")
+        self._renderer = None
+        super().__init__(render_mode=render_mode, **kwargs)
+
+    def _make_simulation(self, config: PushEnvConfig):
+        from .coman_simulation import ComanSimulation
+
+        if config.plant != "coman":
+            raise ConfigError(f"plant = {config.plant!r}; ComanPush runs plant 'coman'")
+        return ComanSimulation(config.scenario(), record=False)
+
+    def _render_rgb(self) -> np.ndarray:
+        from .coman_video import make_camera, render_frame
+        import mujoco
+
+        if self._renderer is None:
+            self._renderer = mujoco.Renderer(self.sim.model, height=self.config.render_height,
+                                             width=self.config.render_width)
+            self._camera = make_camera()
+        return render_frame(self._renderer, self.sim, self._camera)
+
+    def close(self) -> None:
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
+        super().close()

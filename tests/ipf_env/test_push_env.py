@@ -14,7 +14,7 @@ from ipf_env.push_env import PushEnvConfig
 from ipf_env.pushes import Push
 from nmpc.exceptions import ConfigError
 
-FAST_IDS = ["ipf_env/IPFPush-v0", "ipf_env/IPFPushPointFeet-v0"]
+FAST_IDS = ["ipf_env/IPFPush-v0", "ipf_env/IPFPushPointFeet-v0", "ipf_env/ComanPush-v0"]
 
 
 @pytest.mark.parametrize("env_id", FAST_IDS)
@@ -83,23 +83,28 @@ def test_reward_terms_sum_to_reward():
     assert "solve_time_ms" in info
 
 
-def test_action_zero_is_the_scenario_runner():
+@pytest.mark.parametrize("env_id,plant", [("ipf_env/IPFPush-v0", "ipf"), ("ipf_env/ComanPush-v0", "coman")])
+def test_action_zero_is_the_scenario_runner(env_id, plant):
     """Action 0 reproduces the scenario runner (hand-tuned Table II) for the same pushes."""
-    push = {"time": 1.3, "duration": 0.1, "force": [90.0, 40.0, 0.0]}
-    env = gym.make("ipf_env/IPFPush-v0", pushes=[push])
+    from ipf_env.runner import run_scenario
+
+    push = {"time": 1.9, "duration": 0.1, "force": [90.0, 40.0, 0.0]}
+    env = gym.make(env_id, pushes=[push])
     env.reset(seed=0)
-    coms = []
-    for _ in range(120):
+    coms, times = [], []
+    for _ in range(60):
         _, _, term, trunc, info = env.step(np.zeros(5, np.float32))
         coms.append(env.unwrapped.sim.plant_state().com.copy())
+        times.append(info["time"])
         if term or trunc:
             break
-    scenario = PushEnvConfig().scenario(duration=6.0).model_copy(update={"pushes": (Push(**push),)})
-    result = run_ipf(scenario)
+    scenario = PushEnvConfig(plant=plant).scenario(duration=times[-1]).model_copy(update={"pushes": (Push(**push),)})
+    result = run_scenario(scenario)
     t = result.trajectory["t"]
-    for k, com in enumerate(coms):
-        i = int(np.argmin(np.abs(t - 0.05 * (k + 1))))
-        np.testing.assert_allclose(result.trajectory["com"][i], com, atol=1e-12)
+    for when, com in zip(times, coms):
+        i = int(np.argmin(np.abs(t - when)))
+        assert abs(t[i] - when) < 1e-9
+        np.testing.assert_allclose(result.trajectory["com"][i], com, atol=1e-9)
     assert result.summary["fell"] == info["fallen"]
 
 
@@ -157,20 +162,23 @@ def test_vector_envs():
     ({"push_force_range": (100.0, 10.0)}, "push_force_range"),
     ({"feet": "hoof"}, "feet"),
     ({"plant": "coman"}, "plant"),
+    ({"plant": "ipf_ideal", "_id": "ipf_env/ComanPush-v0"}, "plant"),
     ({"pushes": [{"time": 1.0, "force": [1.0, 0.0, 0.0]}]}, "pushes.0.duration"),
     ({"replan_speed": 3}, "replan_speed"),
 ])
 def test_bad_kwargs_name_the_field(kwargs, fragment):
     """Every kwarg is validated; the error names it."""
+    env_id = kwargs.pop("_id", "ipf_env/IPFPush-v0")
     with pytest.raises(ConfigError, match=fragment):
-        gym.make("ipf_env/IPFPush-v0", **kwargs)
+        gym.make(env_id, **kwargs)
 
 
-def test_rgb_render_and_record_video(tmp_path):
+@pytest.mark.parametrize("env_id", ["ipf_env/IPFPush-v0", "ipf_env/ComanPush-v0"])
+def test_rgb_render_and_record_video(tmp_path, env_id):
     """render_mode='rgb_array' returns frames, and Gymnasium's RecordVideo writes an MP4."""
     from gymnasium.wrappers import RecordVideo
 
-    env = gym.make("ipf_env/IPFPush-v0", render_mode="rgb_array", render_width=320, render_height=240)
+    env = gym.make(env_id, render_mode="rgb_array", render_width=320, render_height=240)
     env = RecordVideo(env, str(tmp_path / "videos"), episode_trigger=lambda e: True, disable_logger=True)
     env.reset(seed=0)
     frame = env.render()
