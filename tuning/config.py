@@ -1,0 +1,74 @@
+"""Typed training configuration (``configs/tuning/*.yaml``); errors name the field."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any, Literal
+
+import yaml
+from pydantic import BaseModel, ConfigDict, Field, ValidationError
+
+from nmpc.config import format_validation_error, resolve_config_path
+from nmpc.exceptions import ConfigError
+
+
+class _Frozen(BaseModel):
+    model_config = ConfigDict(frozen=True, extra="forbid")
+
+
+class EvalConfig(_Frozen):
+    n_episodes: int = Field(16, ge=1, description="episodes per evaluation")
+    freq: int = Field(8192, ge=1, description="evaluate every this many environment steps (all envs)")
+    seed: int = Field(100_000, description="seed of the held-out evaluation pushes (never used in training)")
+
+
+class PPOConfig(_Frozen):
+    n_steps: int = Field(1024, ge=8, description="rollout steps per environment")
+    batch_size: int = Field(256, ge=8)
+    n_epochs: int = Field(10, ge=1)
+    learning_rate: float = Field(3e-4, gt=0.0)
+    gamma: float = Field(0.99, gt=0.0, le=1.0)
+    gae_lambda: float = Field(0.95, gt=0.0, le=1.0)
+    clip_range: float = Field(0.2, gt=0.0)
+    ent_coef: float = Field(0.0, ge=0.0)
+    log_std_init: float = Field(-1.0, description="initial log std of the Gaussian policy")
+
+
+class SACConfig(_Frozen):
+    learning_rate: float = Field(3e-4, gt=0.0)
+    buffer_size: int = Field(200_000, ge=1000)
+    batch_size: int = Field(256, ge=8)
+    gamma: float = Field(0.99, gt=0.0, le=1.0)
+    learning_starts: int = Field(2000, ge=0)
+    train_freq: int = Field(1, ge=1)
+
+
+class TrainConfig(_Frozen):
+    """One training run."""
+
+    name: str = Field("ppo", description="run name")
+    algorithm: Literal["ppo", "sac"] = Field("ppo")
+    env: str = Field("ipf_env/IPFPush-v0", description="registered environment id")
+    env_kwargs: dict[str, Any] = Field(default_factory=dict, description="environment kwargs (validated by the env)")
+    n_envs: int = Field(2, ge=1, le=64, description="parallel environments (SubprocVecEnv when > 1)")
+    total_timesteps: int = Field(200_000, ge=1)
+    seed: int = Field(0, description="seeds the policy, the training envs and their pushes")
+    net_arch: tuple[int, ...] = Field((64, 64), description="hidden layers of policy and value networks")
+    checkpoint_freq: int = Field(8192, ge=1, description="checkpoint every this many environment steps (all envs)")
+    eval: EvalConfig = EvalConfig()
+    ppo: PPOConfig = PPOConfig()
+    sac: SACConfig = SACConfig()
+
+
+def parse_train_config(data: dict, source: str = "<dict>") -> TrainConfig:
+    if not isinstance(data, dict):
+        raise ConfigError(f"invalid tuning config {source}: expected a mapping, got {type(data).__name__}")
+    try:
+        return TrainConfig(**data)
+    except ValidationError as e:
+        raise ConfigError(format_validation_error(e, source)) from e
+
+
+def load_train_config(name_or_path: str | Path) -> TrainConfig:
+    path = resolve_config_path(name_or_path, "tuning")
+    return parse_train_config(yaml.safe_load(Path(path).read_text()), str(path))

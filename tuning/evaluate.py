@@ -1,0 +1,82 @@
+"""Push-recovery sweep of one controller.
+
+    python -m tuning.evaluate --controller hand-tuned|best-constant|learned|RUN/policy.zip|C.json
+        --env ipf_env/IPFPush-v0 --forces 0:300:20 --directions 8 --phases 4 --seed 0 --out DIR
+
+Writes ``DIR/summary.json`` (max recoverable force per direction and overall with 95 %
+CIs, success rate per cell, the seeds), ``DIR/results.csv`` (one row per episode) and the
+plots ``success_vs_force.png`` and ``max_force_polar.png``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+
+import gymnasium as gym
+
+from nmpc.exceptions import ConfigError
+
+from .report import plot_polar, plot_success_vs_force, save_summary, summarize, write_csv
+from .sweep import SweepSpec, parse_forces, run_sweep
+
+
+def add_sweep_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--env", default="ipf_env/IPFPush-v0", help="registered environment id")
+    parser.add_argument("--env-kwargs", default="{}", help="JSON dict of environment kwargs")
+    parser.add_argument("--forces", default="0:300:20", help="LO:HI:STEP in N")
+    parser.add_argument("--directions", type=int, default=8)
+    parser.add_argument("--phases", type=int, default=4, help="onsets spread over one gait cycle")
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument("--quiet", action="store_true")
+
+
+def spec_from_args(args) -> SweepSpec:
+    if args.directions < 1 or args.phases < 1:
+        raise ConfigError(f"--directions {args.directions} and --phases {args.phases} must be >= 1")
+    try:
+        kwargs = json.loads(args.env_kwargs)
+    except json.JSONDecodeError as e:
+        raise ConfigError(f"--env-kwargs {args.env_kwargs!r} is not JSON: {e}") from e
+    return SweepSpec(args.env, parse_forces(args.forces), args.directions, args.phases, args.seed,
+                     env_kwargs=tuple(sorted(kwargs.items())))
+
+
+def evaluate(controller: str, spec: SweepSpec, out: Path, workers: int = 2, progress: bool = True) -> dict:
+    start = time.perf_counter()
+    success = run_sweep(spec, controller, workers, progress)
+    summary = summarize(spec, success, controller, time.perf_counter() - start)
+    out.mkdir(parents=True, exist_ok=True)
+    save_summary(summary, out / "summary.json")
+    env = gym.make(spec.env_id, **dict(spec.env_kwargs))
+    write_csv(spec, success, out / "results.csv", env.unwrapped.sim.gait.step_duration)
+    env.close()
+    plot_success_vs_force([summary], out / "success_vs_force.png")
+    plot_polar([summary], out / "max_force_polar.png")
+    return summary
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m tuning.evaluate", description=__doc__.splitlines()[0])
+    parser.add_argument("--controller", required=True)
+    parser.add_argument("--out", required=True)
+    add_sweep_arguments(parser)
+    args = parser.parse_args(argv)
+    try:
+        spec = spec_from_args(args)
+        summary = evaluate(args.controller, spec, Path(args.out), args.workers, not args.quiet)
+    except (ConfigError, ValueError) as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    m = summary["max_recoverable_force_N"]["overall"]
+    print(f"{args.controller}: max recoverable force {m['mean']:.1f} N (95% CI {m['ci95'][0]:.1f}-{m['ci95'][1]:.1f}), "
+          f"success {summary['success_rate']['overall']:.3f}, {summary['episodes']} episodes in {summary['wall_time_s']:.0f} s")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,142 @@
+"""Train a weight-scheduling policy with Stable-Baselines3.
+
+    python -m tuning.train --config configs/tuning/ppo.yaml [--out runs/tuning/NAME] [--resume RUN_DIR]
+
+PPO by default (SAC with ``algorithm: sac``), on ``n_envs`` parallel environments
+(SubprocVecEnv, one process per core), seeded; TensorBoard logs in ``RUN/tb``; a progress
+bar; ``EvalCallback`` on held-out push seeds (best model in ``RUN/best_model.zip``);
+``CheckpointCallback`` every ``checkpoint_freq`` steps in ``RUN/checkpoints``. The resolved
+config is written to ``RUN/config.yaml``. ``--resume RUN`` continues a killed run from its
+last checkpoint (with SAC, its replay buffer too), losing at most one checkpoint interval.
+The final policy is ``RUN/policy.zip``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import re
+import sys
+from pathlib import Path
+
+import yaml
+
+from nmpc.exceptions import ConfigError
+
+from .config import TrainConfig, load_train_config, parse_train_config
+
+CHECKPOINT = re.compile(r"rl_model_(\d+)_steps\.zip$")
+
+
+def latest_checkpoint(run_dir: Path) -> Path | None:
+    found = []
+    for p in (run_dir / "checkpoints").glob("rl_model_*_steps.zip"):
+        m = CHECKPOINT.search(p.name)
+        if m:
+            found.append((int(m.group(1)), p))
+    return max(found)[1] if found else None
+
+
+def _algo(cfg: TrainConfig):
+    from stable_baselines3 import PPO, SAC
+
+    return PPO if cfg.algorithm == "ppo" else SAC
+
+
+def make_envs(cfg: TrainConfig):
+    from stable_baselines3.common.env_util import make_vec_env
+    from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
+
+    env_id = cfg.env if ":" in cfg.env else f"ipf_env:{cfg.env}"  # subprocesses must import ipf_env
+    vec_cls = SubprocVecEnv if cfg.n_envs > 1 else DummyVecEnv
+    venv = make_vec_env(env_id, n_envs=cfg.n_envs, seed=cfg.seed, env_kwargs=cfg.env_kwargs, vec_env_cls=vec_cls)
+    eval_env = make_vec_env(env_id, n_envs=1, seed=cfg.eval.seed, env_kwargs=cfg.env_kwargs, vec_env_cls=vec_cls)
+    return venv, eval_env
+
+
+def make_model(cfg: TrainConfig, venv, run_dir: Path):
+    algo = _algo(cfg)
+    common = dict(seed=cfg.seed, tensorboard_log=str(run_dir / "tb"), device="cpu", verbose=0)
+    if cfg.algorithm == "ppo":
+        p = cfg.ppo
+        return algo("MlpPolicy", venv, n_steps=p.n_steps, batch_size=p.batch_size, n_epochs=p.n_epochs,
+                    learning_rate=p.learning_rate, gamma=p.gamma, gae_lambda=p.gae_lambda, clip_range=p.clip_range,
+                    ent_coef=p.ent_coef,
+                    policy_kwargs=dict(net_arch=list(cfg.net_arch), log_std_init=p.log_std_init), **common)
+    s = cfg.sac
+    return algo("MlpPolicy", venv, learning_rate=s.learning_rate, buffer_size=s.buffer_size, batch_size=s.batch_size,
+                gamma=s.gamma, learning_starts=s.learning_starts, train_freq=s.train_freq,
+                policy_kwargs=dict(net_arch=list(cfg.net_arch)), **common)
+
+
+def train(cfg: TrainConfig, run_dir: Path, resume: bool = False, progress: bool = True):
+    """Train (or resume) and return the model; everything is written under ``run_dir``."""
+    from stable_baselines3.common.callbacks import CallbackList, CheckpointCallback, EvalCallback
+
+    run_dir.mkdir(parents=True, exist_ok=True)
+    checkpoint = latest_checkpoint(run_dir)
+    if checkpoint is not None and not resume:
+        raise ConfigError(f"{run_dir} already holds checkpoints; pass --resume {run_dir} to continue it")
+    (run_dir / "config.yaml").write_text(yaml.safe_dump(cfg.model_dump(mode="json"), sort_keys=False))
+    (run_dir / "algorithm.txt").write_text(cfg.algorithm + "\n")
+    venv, eval_env = make_envs(cfg)
+    try:
+        if resume and checkpoint is not None:
+            model = _algo(cfg).load(str(checkpoint), env=venv, device="cpu",
+                                    tensorboard_log=str(run_dir / "tb"))
+            buffer = checkpoint.with_name(checkpoint.name.replace("rl_model_", "rl_model_replay_buffer_").replace(".zip", ".pkl"))
+            if cfg.algorithm == "sac" and buffer.exists():
+                model.load_replay_buffer(str(buffer))
+            print(f"resuming {run_dir} from {checkpoint.name} ({model.num_timesteps} steps)")
+        else:
+            model = make_model(cfg, venv, run_dir)
+        per_env = lambda steps: max(steps // cfg.n_envs, 1)  # noqa: E731 (callbacks count vector steps)
+        callbacks = CallbackList([
+            CheckpointCallback(per_env(cfg.checkpoint_freq), str(run_dir / "checkpoints"), name_prefix="rl_model",
+                               save_replay_buffer=cfg.algorithm == "sac"),
+            EvalCallback(eval_env, n_eval_episodes=cfg.eval.n_episodes, eval_freq=per_env(cfg.eval.freq),
+                         best_model_save_path=str(run_dir), log_path=str(run_dir / "eval"), deterministic=True,
+                         verbose=0),
+        ])
+        remaining = cfg.total_timesteps - model.num_timesteps
+        if remaining > 0:
+            model.learn(remaining, callback=callbacks, reset_num_timesteps=not resume, progress_bar=progress,
+                        tb_log_name="run")
+        model.save(str(run_dir / "policy.zip"))
+    finally:
+        venv.close()
+        eval_env.close()
+    return model
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m tuning.train", description=__doc__.splitlines()[0])
+    parser.add_argument("--config", help="configs/tuning/<name>.yaml or a name")
+    parser.add_argument("--out", help="run folder (default runs/tuning/<name>)")
+    parser.add_argument("--resume", help="continue this run folder from its last checkpoint")
+    parser.add_argument("--total-timesteps", type=int, help="override total_timesteps")
+    parser.add_argument("--no-progress", action="store_true")
+    args = parser.parse_args(argv)
+    try:
+        if args.resume:
+            run_dir = Path(args.resume)
+            cfg_path = run_dir / "config.yaml"
+            if not cfg_path.exists():
+                raise ConfigError(f"--resume {run_dir}: no config.yaml there")
+            cfg = parse_train_config(yaml.safe_load(cfg_path.read_text()), str(cfg_path))
+        elif args.config:
+            cfg = load_train_config(args.config)
+            run_dir = Path(args.out or f"runs/tuning/{cfg.name}")
+        else:
+            raise ConfigError("give --config CONFIG or --resume RUN_DIR")
+        if args.total_timesteps:
+            cfg = cfg.model_copy(update={"total_timesteps": args.total_timesteps})
+        model = train(cfg, run_dir, resume=bool(args.resume), progress=not args.no_progress)
+    except ConfigError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    print(f"trained {model.num_timesteps} steps -> {run_dir / 'policy.zip'}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
