@@ -3,8 +3,9 @@ PYTHON ?= python3
 VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
+export MUJOCO_GL ?= egl
 
-.PHONY: install run test bench table1 clean
+.PHONY: install run test fig3 table1 bench clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -16,14 +17,24 @@ $(STAMP): pyproject.toml
 
 install: $(STAMP)
 
+# Main job: hand-tuned vs best-constant vs the shipped learned scheduler on a short push sweep
+# (IPFPush-v0, 8 directions x 2 onsets x 11 forces), table and plots in runs/compare/.
 run: $(STAMP)
-	MUJOCO_GL=egl $(PY) -m ipf_env.scenarios fig3_finite_feet --out runs/fig3_finite_feet
+	$(PY) -m tuning.compare --controllers hand-tuned best-constant learned \
+	    --env ipf_env/IPFPush-v0 --forces 0:300:30 --directions 8 --phases 2 --seed 7 --out runs/compare
 
 test: $(STAMP)
-	MUJOCO_GL=egl $(PY) -m pytest -q
+	$(PY) -m pytest -q
+
+fig3: $(STAMP)
+	$(PY) -m ipf_env.scenarios fig3_finite_feet --out runs/fig3_finite_feet
 
 table1: $(STAMP)
 	$(PY) -m benchmarks.table1 --out runs/table1
+
+bench: $(STAMP)
+	$(PY) -m benchmarks.coman_speed
+	$(PY) -m benchmarks.env_speed
 
 clean:
 	rm -rf $(VENV) runs

@@ -4,7 +4,8 @@
 
 PPO by default (SAC with ``algorithm: sac``), on ``n_envs`` parallel environments
 (SubprocVecEnv, one process per core), seeded; TensorBoard logs in ``RUN/tb``; a progress
-bar; ``EvalCallback`` on held-out push seeds (best model in ``RUN/best_model.zip``);
+bar; ``EvalCallback`` on a fixed set of held-out push seeds (re-seeded before each evaluation;
+best model in ``RUN/best_model.zip``);
 ``CheckpointCallback`` every ``checkpoint_freq`` steps in ``RUN/checkpoints``. The resolved
 config is written to ``RUN/config.yaml``. ``--resume RUN`` continues a killed run from its
 last checkpoint (with SAC, its replay buffer too), losing at most one checkpoint interval.
@@ -25,6 +26,20 @@ from nmpc.exceptions import ConfigError
 from .config import TrainConfig, load_train_config, parse_train_config
 
 CHECKPOINT = re.compile(r"rl_model_(\d+)_steps\.zip$")
+
+
+def seeded_eval_callback(eval_env, seed: int, **kwargs):
+    """An ``EvalCallback`` that re-seeds its environment before every evaluation, so that every
+    evaluation sees the same held-out pushes and the best model is chosen on a fixed test set."""
+    from stable_baselines3.common.callbacks import EvalCallback
+
+    class SeededEvalCallback(EvalCallback):
+        def _on_step(self) -> bool:
+            if self.eval_freq > 0 and self.n_calls % self.eval_freq == 0:
+                self.eval_env.seed(seed)
+            return super()._on_step()
+
+    return SeededEvalCallback(eval_env, **kwargs)
 
 
 def latest_checkpoint(run_dir: Path) -> Path | None:
@@ -70,7 +85,7 @@ def make_model(cfg: TrainConfig, venv, run_dir: Path):
 
 def train(cfg: TrainConfig, run_dir: Path, resume: bool = False, progress: bool = True):
     """Train (or resume) and return the model; everything is written under ``run_dir``."""
-    from stable_baselines3.common.callbacks import CallbackList, CheckpointCallback, EvalCallback
+    from stable_baselines3.common.callbacks import CallbackList, CheckpointCallback
 
     run_dir.mkdir(parents=True, exist_ok=True)
     checkpoint = latest_checkpoint(run_dir)
@@ -93,9 +108,9 @@ def train(cfg: TrainConfig, run_dir: Path, resume: bool = False, progress: bool 
         callbacks = CallbackList([
             CheckpointCallback(per_env(cfg.checkpoint_freq), str(run_dir / "checkpoints"), name_prefix="rl_model",
                                save_replay_buffer=cfg.algorithm == "sac"),
-            EvalCallback(eval_env, n_eval_episodes=cfg.eval.n_episodes, eval_freq=per_env(cfg.eval.freq),
-                         best_model_save_path=str(run_dir), log_path=str(run_dir / "eval"), deterministic=True,
-                         verbose=0),
+            seeded_eval_callback(eval_env, cfg.eval.seed, n_eval_episodes=cfg.eval.n_episodes,
+                                 eval_freq=per_env(cfg.eval.freq), best_model_save_path=str(run_dir),
+                                 log_path=str(run_dir / "eval"), deterministic=True, verbose=0),
         ])
         remaining = cfg.total_timesteps - model.num_timesteps
         if remaining > 0:

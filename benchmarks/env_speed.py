@@ -1,0 +1,55 @@
+"""Environment throughput, single core: IPFPush-v0 and ComanPush-v0 next to Gymnasium's Humanoid-v5.
+
+    python -m benchmarks.env_speed [--steps 3000]
+
+Random actions, default settings, resets included. Reports env steps per second and
+simulated seconds per wall second (``env.unwrapped.dt`` per step).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import time
+
+os.environ.setdefault("OMP_NUM_THREADS", "1")
+os.environ.setdefault("MUJOCO_GL", "egl")
+
+import gymnasium as gym  # noqa: E402
+import numpy as np  # noqa: E402
+
+import ipf_env  # noqa: F401,E402
+
+
+def measure(env_id: str, steps: int, seed: int = 0) -> dict:
+    env = gym.make(env_id)
+    env.action_space.seed(seed)
+    env.reset(seed=seed)
+    start = time.perf_counter()
+    simulated = 0.0
+    for _ in range(steps):
+        _, _, term, trunc, _ = env.step(env.action_space.sample())
+        simulated += env.unwrapped.dt
+        if term or trunc:
+            env.reset()
+    wall = time.perf_counter() - start
+    env.close()
+    return {"env": env_id, "steps_per_s": steps / wall, "realtime_factor": simulated / wall, "dt": env.unwrapped.dt}
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--steps", type=int, default=3000)
+    args = parser.parse_args(argv)
+    rows = [measure(e, args.steps) for e in ("ipf_env/IPFPush-v0", "ipf_env/ComanPush-v0")]
+    try:
+        rows.append(measure("Humanoid-v5", args.steps))
+    except Exception as e:  # noqa: BLE001 - report, do not hide
+        rows.append({"env": "Humanoid-v5", "error": f"{type(e).__name__}: {e}"})
+    print(json.dumps(rows, indent=2))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,145 @@
+"""tuning: tiny train / evaluate / compare runs, resume after a kill, config errors, baselines."""
+
+from __future__ import annotations
+
+import json
+import math
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import gymnasium as gym
+import numpy as np
+import pytest
+import yaml
+
+from nmpc.exceptions import ConfigError
+from tuning.config import parse_train_config
+from tuning.controllers import ConstantController, load_controller
+from tuning.sweep import SweepSpec, max_recoverable, parse_forces, run_episode, run_sweep, wilson
+
+ROOT = Path(__file__).resolve().parents[2]
+
+TINY = {
+    "name": "tiny", "env": "ipf_env/IPFPush-v0", "n_envs": 2, "total_timesteps": 1024, "checkpoint_freq": 256,
+    "eval": {"n_episodes": 2, "freq": 512, "seed": 5}, "ppo": {"n_steps": 128, "batch_size": 64, "n_epochs": 1},
+}
+
+
+def test_bad_config_names_the_field():
+    """A bad training config raises ConfigError naming the field."""
+    with pytest.raises(ConfigError, match="ppo.batch_size"):
+        parse_train_config({**TINY, "ppo": {"batch_size": 0}})
+    with pytest.raises(ConfigError, match="algorithm"):
+        parse_train_config({**TINY, "algorithm": "dqn"})
+    with pytest.raises(ConfigError, match="learning_rat"):
+        parse_train_config({**TINY, "ppo": {"learning_rat": 1e-3}})
+
+
+@pytest.mark.slow
+def test_tiny_training_run(tmp_path):
+    """A 1024-step PPO run writes policy, checkpoints, eval log, TensorBoard and the resolved config."""
+    from tuning.train import train
+
+    model = train(parse_train_config(TINY), tmp_path / "run", progress=False)
+    run = tmp_path / "run"
+    assert model.num_timesteps == 1024
+    for name in ("policy.zip", "best_model.zip", "config.yaml", "algorithm.txt", "eval/evaluations.npz"):
+        assert (run / name).exists(), name
+    assert len(list((run / "checkpoints").glob("rl_model_*_steps.zip"))) == 4
+    assert list((run / "tb").rglob("events.out.tfevents.*"))
+    assert yaml.safe_load((run / "config.yaml").read_text())["total_timesteps"] == 1024
+    ctl = load_controller(str(run / "policy.zip"), 5)
+    env = gym.make("ipf_env/IPFPush-v0")
+    obs, _ = env.reset(seed=0)
+    assert env.action_space.contains(np.asarray(ctl.act(obs), np.float32))
+
+
+@pytest.mark.slow
+def test_resume_after_kill(tmp_path):
+    """A run killed after a checkpoint resumes from it and ends at total_timesteps."""
+    cfg = {**TINY, "total_timesteps": 2048}
+    cfg_path = tmp_path / "cfg.yaml"
+    cfg_path.write_text(yaml.safe_dump(cfg))
+    run = tmp_path / "run"
+    proc = subprocess.Popen([sys.executable, "-m", "tuning.train", "--config", str(cfg_path), "--out", str(run),
+                             "--no-progress"], cwd=ROOT)
+    deadline = time.time() + 120
+    while time.time() < deadline and not list((run / "checkpoints").glob("rl_model_768_steps.zip")):
+        time.sleep(0.2)
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    saved = sorted(int(p.stem.split("_")[2]) for p in (run / "checkpoints").glob("rl_model_*_steps.zip"))
+    assert saved and saved[-1] < 2048 and not (run / "policy.zip").exists()
+    out = subprocess.run([sys.executable, "-m", "tuning.train", "--resume", str(run), "--no-progress"], cwd=ROOT,
+                         capture_output=True, text=True, timeout=300)
+    assert out.returncode == 0, out.stderr
+    assert f"({saved[-1]} steps)" in out.stdout
+    from stable_baselines3 import PPO
+
+    assert PPO.load(str(run / "policy.zip")).num_timesteps == 2048
+
+
+def test_refuses_to_overwrite_a_run(tmp_path):
+    """Starting a run into a folder that has checkpoints asks for --resume."""
+    from tuning.train import train
+
+    (tmp_path / "checkpoints").mkdir()
+    (tmp_path / "checkpoints" / "rl_model_256_steps.zip").write_bytes(b"")
+    with pytest.raises(ConfigError, match="--resume"):
+        train(parse_train_config(TINY), tmp_path, progress=False)
+
+
+def test_hand_tuned_is_the_env_with_action_zero():
+    """Evaluating 'hand-tuned' runs exactly the environment with action 0."""
+    env = gym.make("ipf_env/IPFPush-v0")
+    push = {"time": 2.0, "duration": 0.1, "force": [0.0, 140.0, 0.0]}
+    ctl = load_controller("hand-tuned", 5)
+    ok, t_end = run_episode(env, ctl, push, seed=3)
+    obs, _ = env.reset(seed=3, options={"pushes": [push]})
+    while True:
+        obs, _, term, trunc, info = env.step(np.zeros(5, np.float32))
+        if term or trunc:
+            break
+    assert ok == (not info["fallen"]) and t_end == pytest.approx(info["time"])
+
+
+def test_sweep_statistics():
+    """Max recoverable force uses the largest force with every smaller one recovered; Wilson CI brackets."""
+    forces = (0.0, 50.0, 100.0, 150.0)
+    success = np.array([[[1, 1]], [[1, 1]], [[0, 1]], [[1, 0]]], bool)  # (forces, 1 direction, 2 phases)
+    np.testing.assert_allclose(max_recoverable(success, forces), [[50.0, 100.0]])
+    lo, hi = wilson(8, 10)
+    assert lo < 0.8 < hi
+    assert parse_forces("0:100:25") == (0.0, 25.0, 50.0, 75.0, 100.0)
+    with pytest.raises(ValueError, match="LO:HI:STEP"):
+        parse_forces("0-100")
+
+
+@pytest.mark.slow
+def test_tiny_evaluate_and_compare(tmp_path):
+    """Tiny evaluate and compare runs write their JSON, CSV, tables and plots."""
+    from tuning.compare import main as compare_main
+
+    const = ConstantController(np.array([0.0, 0.0, 0.0, -0.5, 0.0], np.float32), "stepping-down").save(tmp_path / "c.json")
+    args = ["--forces", "0:200:100", "--directions", "2", "--phases", "1", "--workers", "1", "--quiet"]
+    assert compare_main(["--controllers", "hand-tuned", str(const), "--out", str(tmp_path / "cmp")] + args) == 0
+    out = tmp_path / "cmp"
+    for f in ("comparison.md", "comparison.json", "success_vs_force.png", "max_force_polar.png",
+              "hand-tuned/summary.json", "hand-tuned/results.csv"):
+        assert (out / f).exists(), f
+    s = json.loads((out / "hand-tuned" / "summary.json").read_text())
+    assert set(s["max_recoverable_force_N"]["per_direction"]) == {"0", "180"}
+    assert s["episodes"] == 6 and s["seeds"]["base"] == 0
+    rows = (out / "hand-tuned" / "results.csv").read_text().splitlines()
+    assert len(rows) == 7
+
+
+def test_sweep_is_deterministic():
+    """The same sweep twice gives the same outcomes (every episode seeded)."""
+    spec = SweepSpec("ipf_env/IPFPush-v0", (120.0,), 2, 1, seed=4)
+    a = run_sweep(spec, "hand-tuned", workers=1, progress=False)
+    b = run_sweep(spec, "hand-tuned", workers=1, progress=False)
+    np.testing.assert_array_equal(a, b)

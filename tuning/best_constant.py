@@ -1,0 +1,99 @@
+"""Best-constant baseline: one constant log-weight vector found by CMA-ES (Optuna).
+
+    python -m tuning.best_constant --env ipf_env/IPFPush-v0 --trials 40 --episodes 48 --out policies/best_constant
+
+The objective is the score on a fixed set of training pushes drawn from the environment's
+own push distribution (seeds 0..episodes-1, the training seeds): 1 per recovered episode,
+half the surviving fraction of the episode otherwise. The result is saved like a policy
+(``constant.json``, loadable by every tool with ``--controller PATH`` or ``best-constant``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+
+import gymnasium as gym
+import numpy as np
+
+import ipf_env  # noqa: F401
+
+from .controllers import ConstantController
+
+
+def _score_chunk(args) -> list[float]:
+    env_id, env_kwargs, action, seeds = args
+    env = gym.make(env_id, **env_kwargs)
+    duration = env.unwrapped.config.episode_duration
+    scores = []
+    for s in seeds:
+        env.reset(seed=int(s))
+        while True:
+            _, _, term, trunc, info = env.step(action)
+            if term or trunc:
+                break
+        scores.append(1.0 if not info["fallen"] else 0.5 * info["time"] / duration)
+    env.close()
+    return scores
+
+
+def score(env_id: str, env_kwargs: dict, action: np.ndarray, seeds: np.ndarray, pool) -> float:
+    chunks = [(env_id, env_kwargs, action, c) for c in np.array_split(seeds, 2) if len(c)]
+    return float(np.mean([v for part in pool.map(_score_chunk, chunks) for v in part]))
+
+
+def search(env_id: str, env_kwargs: dict, trials: int, episodes: int, seed: int, workers: int = 2):
+    import optuna
+
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    env = gym.make(env_id, **env_kwargs)
+    names = env.unwrapped.config.group_names
+    dim = env.action_space.shape[0]
+    env.close()
+    seeds = np.arange(episodes)
+    sampler = optuna.samplers.CmaEsSampler(x0={n: 0.0 for n in names}, sigma0=0.5, seed=seed)
+    study = optuna.create_study(direction="maximize", sampler=sampler)
+    with ProcessPoolExecutor(workers) as pool:
+        baseline = score(env_id, env_kwargs, np.zeros(dim, np.float32), seeds, pool)
+        study.enqueue_trial({n: 0.0 for n in names})
+
+        def objective(trial):
+            a = np.array([trial.suggest_float(n, -1.0, 1.0) for n in names], np.float32)
+            return score(env_id, env_kwargs, a, seeds, pool)
+
+        from tqdm.auto import tqdm
+
+        with tqdm(total=trials, desc="CMA-ES trials") as bar:
+            study.optimize(objective, n_trials=trials, callbacks=[lambda s, t: bar.update(1)])
+    best = np.array([study.best_params[n] for n in names], np.float32)
+    return best, study, baseline, names
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m tuning.best_constant", description=__doc__.splitlines()[0])
+    parser.add_argument("--env", default="ipf_env/IPFPush-v0")
+    parser.add_argument("--env-kwargs", default='{"push_force_range": [0.0, 250.0]}')
+    parser.add_argument("--trials", type=int, default=40)
+    parser.add_argument("--episodes", type=int, default=48)
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--out", default="policies/best_constant")
+    args = parser.parse_args(argv)
+    kwargs = json.loads(args.env_kwargs)
+    start = time.perf_counter()
+    best, study, baseline, names = search(args.env, kwargs, args.trials, args.episodes, args.seed)
+    out = Path(args.out)
+    ConstantController(best, "best-constant").save(
+        out / "constant.json", env=args.env, env_kwargs=kwargs, groups=list(names), score=study.best_value,
+        hand_tuned_score=baseline, trials=args.trials, training_seeds=f"0..{args.episodes - 1}",
+        sampler="optuna CmaEsSampler", sampler_seed=args.seed, wall_time_s=time.perf_counter() - start)
+    print(f"best constant {dict(zip(names, np.round(best, 3)))}: score {study.best_value:.3f} "
+          f"(hand-tuned {baseline:.3f}) -> {out / 'constant.json'}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

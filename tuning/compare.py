@@ -1,0 +1,78 @@
+"""Compare controllers on one push sweep: a table and the plots of every controller together.
+
+    python -m tuning.compare --controllers hand-tuned best-constant learned [--env ...] [--forces ...]
+        [--directions K] [--phases P] [--seed S] --out DIR
+
+Runs ``tuning.evaluate`` for each controller into ``DIR/<controller>/`` (or reuses
+``--summaries`` of earlier runs) and writes ``DIR/comparison.json``, ``DIR/comparison.md``,
+``DIR/success_vs_force.png`` and ``DIR/max_force_polar.png``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import re
+import sys
+import time
+from pathlib import Path
+
+from nmpc.exceptions import ConfigError
+
+from .evaluate import add_sweep_arguments, evaluate, spec_from_args
+from .report import plot_polar, plot_success_vs_force
+
+
+def _slug(name: str) -> str:
+    return re.sub(r"[^A-Za-z0-9_.-]+", "_", Path(name).stem if name.endswith((".zip", ".json")) else name)
+
+
+def table(summaries: list[dict]) -> str:
+    dirs = list(summaries[0]["max_recoverable_force_N"]["per_direction"])
+    head = "| controller | mean max recoverable force [N] (95% CI) | vs hand-tuned | success rate | " + \
+           " | ".join(f"{d} deg" for d in dirs) + " |"
+    lines = [head, "|---|---|---|---|" + "---|" * len(dirs)]
+    base = next((s for s in summaries if s["controller"] == "hand-tuned"), None)
+    for s in summaries:
+        m = s["max_recoverable_force_N"]["overall"]
+        rel = f"{100 * (m['mean'] / base['max_recoverable_force_N']['overall']['mean'] - 1):+.1f} %" if base else "-"
+        per = [f"{v['mean']:.0f}" for v in s["max_recoverable_force_N"]["per_direction"].values()]
+        lines.append(f"| {s['controller']} | {m['mean']:.1f} ({m['ci95'][0]:.1f}-{m['ci95'][1]:.1f}) | {rel} | "
+                     f"{s['success_rate']['overall']:.3f} | " + " | ".join(per) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m tuning.compare", description=__doc__.splitlines()[0])
+    parser.add_argument("--controllers", nargs="+", default=["hand-tuned", "best-constant", "learned"])
+    parser.add_argument("--summaries", nargs="*", default=[], help="reuse summary.json files instead of running")
+    parser.add_argument("--out", required=True)
+    add_sweep_arguments(parser)
+    args = parser.parse_args(argv)
+    out = Path(args.out)
+    start = time.perf_counter()
+    try:
+        summaries = [json.loads(Path(p).read_text()) for p in args.summaries]
+        if not args.summaries:
+            spec = spec_from_args(args)
+            for c in args.controllers:
+                summaries.append(evaluate(c, spec, out / _slug(c), args.workers, not args.quiet))
+    except (ConfigError, ValueError) as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    out.mkdir(parents=True, exist_ok=True)
+    md = table(summaries)
+    s0 = summaries[0]
+    header = (f"Sweep: {s0['env']} {s0['env_kwargs']}, forces {s0['forces_N'][0]:g}-{s0['forces_N'][-1]:g} N, "
+              f"{len(s0['directions_deg'])} directions, {s0['phases']} onsets per gait cycle, pushes of "
+              f"{s0['push_duration_s']} s, seed {s0['seeds']['base']}; wall time {time.perf_counter() - start:.0f} s.\n\n")
+    (out / "comparison.md").write_text(header + md)
+    (out / "comparison.json").write_text(json.dumps(summaries, indent=2))
+    plot_success_vs_force(summaries, out / "success_vs_force.png")
+    plot_polar(summaries, out / "max_force_polar.png")
+    print(header + md)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
