@@ -1,6 +1,6 @@
 """Best-constant baseline: one constant log-weight vector found by CMA-ES (Optuna).
 
-    python -m tuning.best_constant --env ipf_env/IPFPush-v0 --trials 40 --episodes 48 --out policies/best_constant
+    python -m tuning.best_constant --env ipf_env/IPFPush-v0 --trials 40 --episodes 48 [--out DIR]
 
 The objective is the score on a fixed set of training pushes drawn from the environment's
 own push distribution (seeds 0..episodes-1, the training seeds): 1 per recovered episode,
@@ -22,7 +22,7 @@ import numpy as np
 
 import ipf_env  # noqa: F401
 
-from .controllers import ConstantController
+from .controllers import ConstantController, shipped
 
 
 def _score_chunk(args) -> list[float]:
@@ -80,12 +80,12 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--trials", type=int, default=40)
     parser.add_argument("--episodes", type=int, default=48)
     parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--out", default="policies/best_constant")
+    parser.add_argument("--out", help="folder of constant.json (default: the shipped one of --env)")
     args = parser.parse_args(argv)
     kwargs = json.loads(args.env_kwargs)
     start = time.perf_counter()
     best, study, baseline, names = search(args.env, kwargs, args.trials, args.episodes, args.seed)
-    out = Path(args.out)
+    out = Path(args.out) if args.out else shipped(args.env, "best-constant").parent
     ConstantController(best, "best-constant").save(
         out / "constant.json", env=args.env, env_kwargs=kwargs, groups=list(names), score=study.best_value,
         hand_tuned_score=baseline, trials=args.trials, training_seeds=f"0..{args.episodes - 1}",

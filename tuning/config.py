@@ -54,6 +54,9 @@ class TrainConfig(_Frozen):
     total_timesteps: int = Field(200_000, ge=1)
     seed: int = Field(0, description="seeds the policy, the training envs and their pushes")
     net_arch: tuple[int, ...] = Field((64, 64), description="hidden layers of policy and value networks")
+    action_offset: Literal["none", "best-constant"] | tuple[float, ...] = Field(
+        "none", description="residual scheduling: env action = clip(offset + policy action); "
+                            "'best-constant' uses the shipped best-constant vector of the env")
     checkpoint_freq: int = Field(8192, ge=1, description="checkpoint every this many environment steps (all envs)")
     eval: EvalConfig = EvalConfig()
     ppo: PPOConfig = PPOConfig()

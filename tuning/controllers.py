@@ -11,13 +11,22 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Protocol
 
+import gymnasium as gym
 import numpy as np
 
 from nmpc.exceptions import ConfigError
 
-#: The shipped learned policy (``--controller learned``).
-SHIPPED_POLICY = Path(__file__).resolve().parent.parent / "policies" / "learned" / "policy.zip"
-SHIPPED_CONSTANT = Path(__file__).resolve().parent.parent / "policies" / "best_constant" / "constant.json"
+#: Shipped controllers: ``policies/<env>/learned/policy.zip`` and ``policies/<env>/best_constant/constant.json``
+#: (``<env>`` is the id without its namespace, e.g. ``IPFPush-v0``).
+POLICY_ROOT = Path(__file__).resolve().parent.parent / "policies"
+
+
+def shipped(env_id: str, kind: str) -> Path:
+    """Path of the shipped ``learned`` policy or ``best-constant`` vector for an environment."""
+    name = env_id.split(":")[-1].split("/")[-1]
+    if kind == "learned":
+        return POLICY_ROOT / name / "learned" / "policy.zip"
+    return POLICY_ROOT / name / "best_constant" / "constant.json"
 
 
 class Controller(Protocol):
@@ -44,17 +53,32 @@ class ConstantController:
         return path
 
 
+class OffsetAction(gym.ActionWrapper):
+    """Residual scheduling: the environment receives ``clip(offset + a, -1, 1)``."""
+
+    def __init__(self, env: gym.Env, offset) -> None:
+        super().__init__(env)
+        self.offset = np.asarray(offset, np.float32)
+
+    def action(self, action):
+        return np.clip(self.offset + np.asarray(action, np.float32), -1.0, 1.0)
+
+
 class PolicyController:
-    """A Stable-Baselines3 policy, acting deterministically."""
+    """A Stable-Baselines3 policy, acting deterministically (plus its residual offset, if any)."""
 
     def __init__(self, path: str | Path, name: str | None = None) -> None:
         path = Path(path)
         algo = _algorithm_of(path)
         self.model = algo.load(str(path), device="cpu")
         self.name = name or str(path)
+        offset_file = path.with_name("offset.json")
+        self.offset = np.asarray(json.loads(offset_file.read_text())["offset"], np.float32) if offset_file.exists() else None
 
     def act(self, obs: np.ndarray) -> np.ndarray:
         action, _ = self.model.predict(obs, deterministic=True)
+        if self.offset is not None:
+            action = np.clip(self.offset + action, -1.0, 1.0)
         return action
 
 
@@ -69,15 +93,14 @@ def _algorithm_of(path: Path):
     return algos[name]
 
 
-def load_controller(spec: str, action_dim: int) -> Controller:
-    """``hand-tuned``, ``best-constant`` (shipped), ``learned`` (shipped), a constant .json or a policy .zip."""
+def load_controller(spec: str, action_dim: int, env_id: str = "ipf_env/IPFPush-v0") -> Controller:
+    """``hand-tuned``, ``best-constant`` or ``learned`` (shipped for ``env_id``), a constant .json or a policy .zip."""
     if spec == "hand-tuned":
         return ConstantController(np.zeros(action_dim, np.float32), "hand-tuned")
-    if spec == "best-constant":
-        spec = str(SHIPPED_CONSTANT)
-    if spec == "learned":
-        spec = str(SHIPPED_POLICY)
-    path = Path(spec)
+    named = spec in ("best-constant", "learned")
+    path = shipped(env_id, spec) if named else Path(spec)
+    if named and not path.exists():
+        raise ConfigError(f"--controller {spec}: nothing shipped for {env_id} at {path}")
     if path.suffix == ".json":
         if not path.exists():
             raise ConfigError(f"controller file {path} does not exist (train it: python -m tuning.best_constant)")
@@ -85,9 +108,9 @@ def load_controller(spec: str, action_dim: int) -> Controller:
         action = np.asarray(data["action"], np.float32)
         if action.shape != (action_dim,):
             raise ConfigError(f"{path}: action of shape {action.shape}, the environment expects ({action_dim},)")
-        return ConstantController(action, data.get("name", "best-constant"))
+        return ConstantController(action, spec if named else data.get("name", str(path)))
     if path.suffix == ".zip":
         if not path.exists():
             raise ConfigError(f"policy {path} does not exist")
-        return PolicyController(path, "learned" if path == SHIPPED_POLICY else str(path))
+        return PolicyController(path, spec if named else str(path))
     raise ConfigError(f"--controller {spec!r}: expected hand-tuned, best-constant, learned, a .json or a .zip")

@@ -56,7 +56,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--out", required=True)
     args = parser.parse_args(argv)
     env = gym.make(args.env, **json.loads(args.env_kwargs))
-    controller = load_controller(args.controller, env.action_space.shape[0])
+    controller = load_controller(args.controller, env.action_space.shape[0], args.env)
     groups = env.unwrapped.config.group_names
     runs = []
     for deg in args.directions:

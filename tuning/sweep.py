@@ -67,7 +67,7 @@ def _worker(args) -> list[tuple[int, int, int, bool, float]]:
     from .controllers import load_controller
 
     env = gym.make(spec.env_id, **dict(spec.env_kwargs))
-    controller = load_controller(controller_spec, env.action_space.shape[0])
+    controller = load_controller(controller_spec, env.action_space.shape[0], spec.env_id)
     T = env.unwrapped.sim.gait.step_duration
     out = []
     for f, d, p in cells:

@@ -24,6 +24,7 @@ import yaml
 from nmpc.exceptions import ConfigError
 
 from .config import TrainConfig, load_train_config, parse_train_config
+from .controllers import OffsetAction, shipped
 
 CHECKPOINT = re.compile(r"rl_model_(\d+)_steps\.zip$")
 
@@ -57,14 +58,31 @@ def _algo(cfg: TrainConfig):
     return PPO if cfg.algorithm == "ppo" else SAC
 
 
-def make_envs(cfg: TrainConfig):
+def resolve_offset(cfg: TrainConfig) -> list[float] | None:
+    """The residual offset of the run (None: the policy's action is the env's action)."""
+    if cfg.action_offset == "none":
+        return None
+    if cfg.action_offset == "best-constant":
+        import json
+
+        path = shipped(cfg.env, "best-constant")
+        if not path.exists():
+            raise ConfigError(f"action_offset = best-constant: no {path}; run python -m tuning.best_constant --env {cfg.env}")
+        return json.loads(path.read_text())["action"]
+    return list(cfg.action_offset)
+
+
+def make_envs(cfg: TrainConfig, offset: list[float] | None = None):
     from stable_baselines3.common.env_util import make_vec_env
     from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
 
     env_id = cfg.env if ":" in cfg.env else f"ipf_env:{cfg.env}"  # subprocesses must import ipf_env
     vec_cls = SubprocVecEnv if cfg.n_envs > 1 else DummyVecEnv
-    venv = make_vec_env(env_id, n_envs=cfg.n_envs, seed=cfg.seed, env_kwargs=cfg.env_kwargs, vec_env_cls=vec_cls)
-    eval_env = make_vec_env(env_id, n_envs=1, seed=cfg.eval.seed, env_kwargs=cfg.env_kwargs, vec_env_cls=vec_cls)
+    wrap = dict(wrapper_class=OffsetAction, wrapper_kwargs={"offset": offset}) if offset is not None else {}
+    venv = make_vec_env(env_id, n_envs=cfg.n_envs, seed=cfg.seed, env_kwargs=cfg.env_kwargs, vec_env_cls=vec_cls,
+                        **wrap)
+    eval_env = make_vec_env(env_id, n_envs=1, seed=cfg.eval.seed, env_kwargs=cfg.env_kwargs, vec_env_cls=vec_cls,
+                            **wrap)
     return venv, eval_env
 
 
@@ -93,7 +111,12 @@ def train(cfg: TrainConfig, run_dir: Path, resume: bool = False, progress: bool 
         raise ConfigError(f"{run_dir} already holds checkpoints; pass --resume {run_dir} to continue it")
     (run_dir / "config.yaml").write_text(yaml.safe_dump(cfg.model_dump(mode="json"), sort_keys=False))
     (run_dir / "algorithm.txt").write_text(cfg.algorithm + "\n")
-    venv, eval_env = make_envs(cfg)
+    offset = resolve_offset(cfg)
+    if offset is not None:
+        import json
+
+        (run_dir / "offset.json").write_text(json.dumps({"offset": offset, "source": str(cfg.action_offset)}))
+    venv, eval_env = make_envs(cfg, offset)
     try:
         if resume and checkpoint is not None:
             model = _algo(cfg).load(str(checkpoint), env=venv, device="cpu",
