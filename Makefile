@@ -17,11 +17,14 @@ $(STAMP): pyproject.toml
 
 install: $(STAMP)
 
-# Main job: hand-tuned vs best-constant vs the shipped learned scheduler on a short push sweep
-# (IPFPush-v0, 8 directions x 2 onsets x 11 forces), table and plots in runs/compare/.
+# Main job: hand-tuned vs best-constant vs the shipped learned schedulers on short push sweeps
+# (8 directions x 2 onsets x 11 forces) of both IPF envs; tables and plots in runs/compare/<env>/.
 run: $(STAMP)
 	$(PY) -m tuning.compare --controllers hand-tuned best-constant learned \
-	    --env ipf_env/IPFPush-v0 --forces 0:300:30 --directions 8 --phases 2 --seed 7 --out runs/compare
+	    --env ipf_env/IPFPushPointFeet-v0 \
+	    --forces 0:300:30 --directions 8 --phases 2 --seed 7 --out runs/compare/IPFPushPointFeet-v0
+	$(PY) -m tuning.compare --controllers hand-tuned best-constant learned \
+	    --env ipf_env/IPFPush-v0 --forces 0:300:30 --directions 8 --phases 2 --seed 7 --out runs/compare/IPFPush-v0
 
 test: $(STAMP)
 	$(PY) -m pytest -q

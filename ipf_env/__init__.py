@@ -11,7 +11,8 @@ __version__ = "0.1.0"
 #: Registered environment ids (episodes of 6 s at the default 20 Hz replanning).
 ENV_IDS = {
     "ipf_env/IPFPush-v0": ("ipf_env.push_env:IPFPushEnv", {}),
-    "ipf_env/IPFPushPointFeet-v0": ("ipf_env.push_env:IPFPushEnv", {"feet": "point"}),
+    # point feet need larger weight changes (the shipped schedulers use 10^[-2, 2])
+    "ipf_env/IPFPushPointFeet-v0": ("ipf_env.push_env:IPFPushEnv", {"feet": "point", "log_range": 2.0}),
     "ipf_env/ComanPush-v0": ("ipf_env.push_env:ComanPushEnv", {}),
 }
 for _id, (_entry, _kwargs) in ENV_IDS.items():

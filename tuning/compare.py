@@ -20,11 +20,26 @@ from pathlib import Path
 from nmpc.exceptions import ConfigError
 
 from .evaluate import add_sweep_arguments, evaluate, spec_from_args
+import numpy as np
+
 from .report import plot_polar, plot_success_vs_force
+from .sweep import bootstrap_ci
 
 
 def _slug(name: str) -> str:
     return re.sub(r"[^A-Za-z0-9_.-]+", "_", Path(name).stem if name.endswith((".zip", ".json")) else name)
+
+
+def per_condition(summary: dict) -> np.ndarray:
+    """Max recoverable force per (direction, phase), flattened."""
+    return np.concatenate([v["per_phase"] for v in summary["max_recoverable_force_N"]["per_direction"].values()])
+
+
+def paired_difference(a: dict, b: dict, seed: int = 0) -> tuple[float, float, float]:
+    """Mean of ``a - b`` over the same (direction, phase) conditions, with a 95 % bootstrap CI."""
+    d = per_condition(a) - per_condition(b)
+    lo, hi = bootstrap_ci(d, np.random.default_rng(seed))
+    return float(d.mean()), lo, hi
 
 
 def table(summaries: list[dict]) -> str:
@@ -33,12 +48,25 @@ def table(summaries: list[dict]) -> str:
            " | ".join(f"{d} deg" for d in dirs) + " |"
     lines = [head, "|---|---|---|---|" + "---|" * len(dirs)]
     base = next((s for s in summaries if s["controller"] == "hand-tuned"), None)
+    const = next((s for s in summaries if "constant" in s["controller"]), None)
     for s in summaries:
         m = s["max_recoverable_force_N"]["overall"]
-        rel = f"{100 * (m['mean'] / base['max_recoverable_force_N']['overall']['mean'] - 1):+.1f} %" if base else "-"
+        b = base["max_recoverable_force_N"]["overall"]["mean"] if base else 0.0
+        rel = f"{100 * (m['mean'] / b - 1):+.1f} %" if b > 0 else (f"+{m['mean'] - b:.0f} N" if base else "-")
         per = [f"{v['mean']:.0f}" for v in s["max_recoverable_force_N"]["per_direction"].values()]
         lines.append(f"| {s['controller']} | {m['mean']:.1f} ({m['ci95'][0]:.1f}-{m['ci95'][1]:.1f}) | {rel} | "
                      f"{s['success_rate']['overall']:.3f} | " + " | ".join(per) + " |")
+    lines += ["", "Paired differences (same directions and onsets), mean and 95 % bootstrap CI, N:", "",
+              "| controller | vs hand-tuned | vs best-constant |", "|---|---|---|"]
+    for s in summaries:
+        cells = []
+        for ref in (base, const):
+            if ref is None or ref is s:
+                cells.append("-")
+            else:
+                d, lo, hi = paired_difference(s, ref)
+                cells.append(f"{d:+.1f} ({lo:+.1f} to {hi:+.1f})")
+        lines.append(f"| {s['controller']} | {cells[0]} | {cells[1]} |")
     return "\n".join(lines) + "\n"
 
 

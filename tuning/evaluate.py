@@ -31,6 +31,8 @@ def add_sweep_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--directions", type=int, default=8)
     parser.add_argument("--phases", type=int, default=4, help="onsets spread over one gait cycle")
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--onset-base", type=float, default=2.0, help="first push onset, s (then spread over a gait cycle)")
+    parser.add_argument("--direction-offset", type=float, default=0.0, help="rotate the directions by this, deg")
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--quiet", action="store_true")
 
@@ -43,7 +45,8 @@ def spec_from_args(args) -> SweepSpec:
     except json.JSONDecodeError as e:
         raise ConfigError(f"--env-kwargs {args.env_kwargs!r} is not JSON: {e}") from e
     return SweepSpec(args.env, parse_forces(args.forces), args.directions, args.phases, args.seed,
-                     env_kwargs=tuple(sorted(kwargs.items())))
+                     base_onset=args.onset_base, env_kwargs=tuple(sorted(kwargs.items())),
+                     direction_offset_deg=args.direction_offset)
 
 
 def evaluate(controller: str, spec: SweepSpec, out: Path, workers: int = 2, progress: bool = True) -> dict:

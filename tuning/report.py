@@ -39,6 +39,7 @@ def summarize(spec: SweepSpec, success: np.ndarray, controller: str, seconds: fl
         "directions_deg": [math.degrees(spec.direction(d)) for d in range(spec.directions)],
         "phases": spec.phases,
         "push_duration_s": spec.duration,
+        "direction_offset_deg": spec.direction_offset_deg,
         "base_onset_s": spec.base_onset,
         "max_recoverable_force_N": {"overall": {"mean": float(mrf.mean()), "ci95": [lo, hi]}, "per_direction": per_dir},
         "success_rate": {"overall": float(success.mean()), "per_force": rates},

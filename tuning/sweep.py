@@ -30,12 +30,13 @@ class SweepSpec:
     base_onset: float = 2.0
     duration: float = 0.1
     env_kwargs: tuple = ()
+    direction_offset_deg: float = 0.0
 
     def cells(self) -> list[tuple[int, int, int]]:
         return [(f, d, p) for d in range(self.directions) for p in range(self.phases) for f in range(len(self.forces))]
 
     def direction(self, d: int) -> float:
-        return 2.0 * math.pi * d / self.directions
+        return 2.0 * math.pi * d / self.directions + math.radians(self.direction_offset_deg)
 
     def onset(self, p: int, step_duration: float) -> float:
         """Onsets spread over one gait cycle (two steps)."""

@@ -143,3 +143,34 @@ def test_sweep_is_deterministic():
     a = run_sweep(spec, "hand-tuned", workers=1, progress=False)
     b = run_sweep(spec, "hand-tuned", workers=1, progress=False)
     np.testing.assert_array_equal(a, b)
+
+
+def test_residual_policy_applies_its_offset(tmp_path):
+    """A policy saved with offset.json acts as clip(offset + policy action); shipped names resolve per env."""
+    from stable_baselines3 import PPO
+
+    from tuning.controllers import OffsetAction, PolicyController, shipped
+
+    env = OffsetAction(gym.make("ipf_env/IPFPush-v0"), [0.9, 0.0, 0.0, 0.0, -0.9])
+    assert np.allclose(env.action(np.array([0.5, 0, 0, 0, -0.5], np.float32)), [1.0, 0, 0, 0, -1.0])
+    model = PPO("MlpPolicy", env, n_steps=16, batch_size=16, seed=0, device="cpu")
+    model.save(str(tmp_path / "policy.zip"))
+    (tmp_path / "algorithm.txt").write_text("ppo\n")
+    (tmp_path / "offset.json").write_text(json.dumps({"offset": [0.9, 0.0, 0.0, 0.0, -0.9]}))
+    ctl = PolicyController(tmp_path / "policy.zip")
+    obs, _ = env.reset(seed=0)
+    raw, _ = model.predict(obs, deterministic=True)
+    np.testing.assert_allclose(ctl.act(obs), np.clip(np.array([0.9, 0, 0, 0, -0.9]) + raw, -1, 1), rtol=1e-6)
+    assert shipped("ipf_env/IPFPushPointFeet-v0", "learned").parts[-3:] == ("IPFPushPointFeet-v0", "learned", "policy.zip")
+    with pytest.raises(ConfigError, match="nothing shipped"):
+        load_controller("learned", 5, "ipf_env/NoSuchEnv-v0")
+
+
+def test_shipped_controllers_load():
+    """The shipped best-constant and learned controllers of IPFPush-v0 load and act in the box."""
+    env = gym.make("ipf_env/IPFPush-v0")
+    obs, _ = env.reset(seed=0)
+    for name in ("best-constant", "learned"):
+        ctl = load_controller(name, 5, "ipf_env/IPFPush-v0")
+        a = np.asarray(ctl.act(obs), np.float32)
+        assert a.shape == (5,) and np.all(np.abs(a) <= 1.0)

@@ -1,0 +1,38 @@
+name: ppo_point_feet
+algorithm: ppo
+env: ipf_env/IPFPushPointFeet-v0
+env_kwargs:
+  push_force_range:
+  - 0.0
+  - 200.0
+  log_range: 2.0
+  adjusted_weights: strategies
+n_envs: 2
+total_timesteps: 300000
+seed: 0
+net_arch:
+- 64
+- 64
+action_offset: best-constant
+checkpoint_freq: 8192
+eval:
+  n_episodes: 24
+  freq: 16384
+  seed: 100000
+ppo:
+  n_steps: 1024
+  batch_size: 256
+  n_epochs: 10
+  learning_rate: 0.0003
+  gamma: 0.99
+  gae_lambda: 0.95
+  clip_range: 0.2
+  ent_coef: 0.0
+  log_std_init: -1.5
+sac:
+  learning_rate: 0.0003
+  buffer_size: 200000
+  batch_size: 256
+  gamma: 0.99
+  learning_starts: 2000
+  train_freq: 1
