@@ -3,7 +3,8 @@
     python -m benchmarks.env_speed [--steps 3000]
 
 Random actions, default settings, resets included. Reports env steps per second and
-simulated seconds per wall second (``env.unwrapped.dt`` per step).
+simulated seconds per wall second (``env.unwrapped.dt`` per step, plus the physics a reset
+simulates: COMAN's 1.2 s weight shift).
 """
 
 from __future__ import annotations
@@ -27,12 +28,16 @@ def measure(env_id: str, steps: int, seed: int = 0) -> dict:
     env.action_space.seed(seed)
     env.reset(seed=seed)
     start = time.perf_counter()
+    # simulated time on the env's own clock: the COMAN reset simulates a 1.2 s weight shift
+    clock = getattr(getattr(env.unwrapped, "sim", None), "time", None)
     simulated = 0.0
     for _ in range(steps):
         _, _, term, trunc, _ = env.step(env.action_space.sample())
         simulated += env.unwrapped.dt
         if term or trunc:
             env.reset()
+            if clock is not None:
+                simulated += env.unwrapped.sim.time  # the reset's simulated seconds
     wall = time.perf_counter() - start
     env.close()
     return {"env": env_id, "steps_per_s": steps / wall, "realtime_factor": simulated / wall, "dt": env.unwrapped.dt}

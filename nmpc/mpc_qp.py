@@ -29,6 +29,7 @@ import warnings
 
 import numpy as np
 import qpsolvers
+from scipy.linalg import solve_triangular
 
 from .exceptions import ConfigError
 from .mpc_problem import MPCProblem, ProblemStructure
@@ -49,7 +50,7 @@ class QPBuilder:
         self.fixed = fixed
         self.free = np.nonzero(~fixed)[0]
         self.scale = scale
-        self.blocks = tuple(b for b in lay.blocks if not np.all(fixed[b]))
+        self.blocks = tuple(b for b in lay.blocks if not fixed[b].all())
         free = self.free
         n = len(free)
         Hf = H[np.ix_(free, free)]
@@ -66,14 +67,15 @@ class QPBuilder:
             return
         D = 1.0 / np.sqrt(np.maximum(np.diag(Hf), 1e-300))
         R = np.linalg.cholesky(D[:, None] * Hf * D[None, :]).T  # D H D = R^T R
-        T = D[:, None] * np.linalg.solve(R, np.eye(n))  # dX_free = T w
+        T = D[:, None] * solve_triangular(R, np.eye(n), lower=False)  # dX_free = T w
         self.T = T
         self.P = np.eye(n)
         # bound rows that can bind: the structural bounds within the open-bound limit, plus
         # the landing-point bounds of the first foothold, which are set per tick
-        d1 = {lay.foothold(0).start, lay.foothold(1).start} - set(np.nonzero(fixed)[0])
-        keep_lo = np.array([(lb[k] > -_OPEN_BOUND) or (k in d1) for k in free])
-        keep_hi = np.array([(ub[k] < _OPEN_BOUND) or (k in d1) for k in free])
+        is_d1 = np.zeros(len(lb), bool)
+        is_d1[[lay.foothold(0).start, lay.foothold(1).start]] = True
+        keep_lo = (lb[free] > -_OPEN_BOUND) | is_d1[free]
+        keep_hi = (ub[free] < _OPEN_BOUND) | is_d1[free]
         self._lo_idx = free[keep_lo]
         self._hi_idx = free[keep_hi]
         rows_lo = -T[keep_lo]

@@ -77,7 +77,10 @@ def test_sqp_matches_an_independent_qp_solve_when_cop_is_loose(finite_config, wa
     A = problem.A_lin
     G = np.vstack([A, -A])
     h = np.concatenate([problem.lin_hi, -problem.lin_lo])
-    x = qpsolvers.solve_qp(problem.H, problem.g, G, h, lb=problem.lb, ub=problem.ub, solver="clarabel",
+    from scipy import sparse
+
+    x = qpsolvers.solve_qp(sparse.csc_matrix(problem.H), problem.g, sparse.csc_matrix(G), h, lb=problem.lb,
+                           ub=problem.ub, solver="clarabel",
                            tol_gap_abs=1e-12, tol_gap_rel=1e-12, tol_feas=1e-12)
     assert x is not None
     assert problem.cost(r.X) == pytest.approx(problem.cost(x), rel=1e-7, abs=1e-6)
