@@ -150,11 +150,7 @@ class IPFSimulation:
         self.plan = plan
         plant.set_plan(plan, self.replan_ticks + self.step_ticks)
         if self.recording:
-            self.plans.add(plan_t=t, solve_time_ms=plan.solve_time_ms, sqp_iterations=plan.sqp_iterations,
-                           termination=plan.termination, qp_failed=plan.qp_status == "failed",
-                           fallback=plan.fallback, plan_slack=plan.slacks, plan_cop=plan.cop[0],
-                           plan_dcm_offset=plan.dcm_offset, plan_dcm_bounds=plan.dcm_bounds,
-                           plan_footholds=plan.footholds[0])
+            self.plans.add_plan(t, plan)
         end = (self.tick // self.replan_ticks + 1) * self.replan_ticks
         while self.tick < end:
             tick = self.tick

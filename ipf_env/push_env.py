@@ -30,9 +30,9 @@ from typing import Any, Literal, Sequence
 import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
+from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
-from nmpc.config import WEIGHT_NAMES, format_validation_error
+from nmpc.config import WEIGHT_NAMES, validate
 from nmpc.exceptions import ConfigError
 from nmpc.gait import GaitConfig
 
@@ -133,10 +133,7 @@ class PushEnvConfig(BaseModel):
 
 
 def parse_env_config(kwargs: dict[str, Any]) -> PushEnvConfig:
-    try:
-        return PushEnvConfig(**kwargs)
-    except ValidationError as e:
-        raise ConfigError(format_validation_error(e, "environment kwargs")) from e
+    return validate(PushEnvConfig, kwargs, "environment kwargs")
 
 
 class PushRecoveryEnv(gym.Env):

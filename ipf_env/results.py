@@ -23,6 +23,13 @@ class Recorder:
     def arrays(self) -> dict[str, np.ndarray]:
         return {k: np.array(v) for k, v in self.rows.items()}
 
+    def add_plan(self, t: float, plan) -> None:
+        """The per-solve series of a :class:`~nmpc.plan.Plan` (``plan_*`` keys of trajectory.npz)."""
+        self.add(plan_t=t, solve_time_ms=plan.solve_time_ms, sqp_iterations=plan.sqp_iterations,
+                 termination=plan.termination, qp_failed=plan.qp_status == "failed", fallback=plan.fallback,
+                 plan_slack=plan.slacks, plan_cop=plan.cop[0], plan_dcm_offset=plan.dcm_offset,
+                 plan_dcm_bounds=plan.dcm_bounds, plan_footholds=plan.footholds[0])
+
 
 @dataclass
 class SimulationResult:

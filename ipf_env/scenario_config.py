@@ -8,9 +8,9 @@ from pathlib import Path
 from typing import Any, Literal
 
 import yaml
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
+from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
-from nmpc.config import NMPCConfig, format_validation_error, load_nmpc_config, parse_nmpc_config, resolve_config_path
+from nmpc.config import NMPCConfig, load_nmpc_config, parse_nmpc_config, resolve_config_path, validate
 from nmpc.exceptions import ConfigError
 from nmpc.gait import GaitConfig
 
@@ -72,10 +72,7 @@ class Scenario(BaseModel):
         """The COMAN tracking options, validated (errors name the field)."""
         from ipf_env.coman_tracking import TrackingConfig
 
-        try:
-            return TrackingConfig(**self.tracking)
-        except ValidationError as e:
-            raise ConfigError(format_validation_error(e, f"scenario {self.name!r} tracking")) from e
+        return validate(TrackingConfig, self.tracking, f"scenario {self.name!r} tracking")
 
     def nmpc_config(self) -> NMPCConfig:
         base = load_nmpc_config(self.nmpc)
@@ -96,12 +93,7 @@ def _deep_merge(base: dict, changes: dict) -> dict:
 
 
 def parse_scenario(data: dict, source: str = "<dict>") -> Scenario:
-    if not isinstance(data, dict):
-        raise ConfigError(f"invalid scenario {source}: expected a mapping, got {type(data).__name__}")
-    try:
-        return Scenario(**data)
-    except ValidationError as e:
-        raise ConfigError(format_validation_error(e, source)) from e
+    return validate(Scenario, data, f"scenario {source}")
 
 
 def load_scenario(name_or_path: str | Path) -> Scenario:

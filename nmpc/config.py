@@ -227,14 +227,19 @@ def resolve_config_path(name_or_path: str | Path, kind: str) -> Path:
     raise ConfigError(f"{kind} config {str(name_or_path)!r} is neither a file nor one of {available}")
 
 
-def parse_nmpc_config(data: dict, source: str = "<dict>") -> NMPCConfig:
-    """Validate a mapping into an :class:`NMPCConfig`."""
+def validate(model: type[BaseModel], data: object, source: str = "<dict>"):
+    """Validate a mapping into ``model``; a ConfigError names every bad field and its value."""
     if not isinstance(data, dict):
         raise ConfigError(f"invalid config {source}: expected a mapping, got {type(data).__name__}")
     try:
-        return NMPCConfig(**data)
+        return model(**data)
     except ValidationError as e:
         raise ConfigError(format_validation_error(e, source)) from e
+
+
+def parse_nmpc_config(data: dict, source: str = "<dict>") -> NMPCConfig:
+    """Validate a mapping into an :class:`NMPCConfig`."""
+    return validate(NMPCConfig, data, source)
 
 
 def load_nmpc_config(name_or_path: str | Path) -> NMPCConfig:

@@ -6,10 +6,9 @@ from pathlib import Path
 from typing import Any, Literal
 
 import yaml
-from pydantic import BaseModel, ConfigDict, Field, ValidationError
+from pydantic import BaseModel, ConfigDict, Field
 
-from nmpc.config import format_validation_error, resolve_config_path
-from nmpc.exceptions import ConfigError
+from nmpc.config import resolve_config_path, validate
 
 
 class _Frozen(BaseModel):
@@ -64,12 +63,7 @@ class TrainConfig(_Frozen):
 
 
 def parse_train_config(data: dict, source: str = "<dict>") -> TrainConfig:
-    if not isinstance(data, dict):
-        raise ConfigError(f"invalid tuning config {source}: expected a mapping, got {type(data).__name__}")
-    try:
-        return TrainConfig(**data)
-    except ValidationError as e:
-        raise ConfigError(format_validation_error(e, source)) from e
+    return validate(TrainConfig, data, f"tuning config {source}")
 
 
 def load_train_config(name_or_path: str | Path) -> TrainConfig:
