@@ -28,7 +28,7 @@ from nmpc.gait import periodic_initial_state
 
 from .coman_model import ComanIndex, index_model, scene_path
 from .coman_tracking import SwingFoot, TrackingConfig, WholeBodyTracker, min_jerk, quintic_step, roll_pitch, swing_height
-from .ipf_simulation import DCM_TOLERANCE, RECORD_PERIOD, summarize
+from .ipf_simulation import RECORD_PERIOD, summarize
 from .pushes import Push, force_at
 from .results import Recorder, SimulationResult
 from .scenario_config import Scenario

@@ -7,7 +7,6 @@ the same code. :func:`run_ipf` runs a whole scenario.
 
 from __future__ import annotations
 
-import math
 from typing import Sequence
 
 import numpy as np

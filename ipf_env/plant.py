@@ -73,7 +73,6 @@ class PlanCommands:
         s = tau - q * dt
         x0 = np.array([plan.state.channel(c) for c in range(5)])  # (5, 2)
         # positions / velocities at interval starts
-        k = np.arange(n_h)
         start_vel = x0[:, 1][None, :] + np.vstack([np.zeros((1, 5)), np.cumsum(U, axis=0)[:-1]]) * dt
         incr = start_vel * dt + 0.5 * U * dt * dt
         start_pos = x0[:, 0][None, :] + np.vstack([np.zeros((1, 5)), np.cumsum(incr, axis=0)[:-1]])
@@ -86,7 +85,6 @@ class PlanCommands:
         self.cop = np.column_stack([px, py])
         self.acc = acc
         self.n_steps = n_steps
-        del k
 
 
 class IPFPlant:

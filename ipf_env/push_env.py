@@ -25,7 +25,7 @@ Reward, each term also reported as ``info["reward_<term>"]``::
 from __future__ import annotations
 
 import math
-from typing import Any, Literal, Sequence
+from typing import Any, Literal
 
 import gymnasium as gym
 import numpy as np
@@ -156,9 +156,7 @@ class PushRecoveryEnv(gym.Env):
         self._action = np.zeros(n)
         self._applied = None
         self._fall_reported = False
-        cfg = self.sim.controller.config
         self._v_ref = np.array([self.sim.gait.step_length / self.sim.gait.step_duration, 0.0])
-        del cfg
 
     # -- to be provided by subclasses ------------------------------------------------------
     def _make_simulation(self, config: PushEnvConfig):  # pragma: no cover - abstract
@@ -245,7 +243,6 @@ class PushRecoveryEnv(gym.Env):
         support = sim.support
         plan = sim.plan
         omega = sim.omega
-        T = sim.gait.step_duration
         phase = sim.phase if not sim.fell else 1.0
         if plan is None:
             slacks = np.zeros(4)

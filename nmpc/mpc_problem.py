@@ -25,7 +25,6 @@ are a :class:`ProblemStructure`, cached; each tick only fills in the constant ve
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 
 import numpy as np

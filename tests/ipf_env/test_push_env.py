@@ -8,8 +8,6 @@ import gymnasium as gym
 import numpy as np
 import pytest
 
-import ipf_env
-from ipf_env.ipf_simulation import run_ipf
 from ipf_env.push_env import PushEnvConfig
 from ipf_env.pushes import Push
 from nmpc.exceptions import ConfigError
