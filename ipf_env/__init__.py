@@ -1,9 +1,15 @@
 """Simulations of the NMPC: reduced IPF plant, MuJoCo COMAN, scenarios, Gymnasium envs."""
 
-from gymnasium.envs.registration import register, registry
+import os
 
-from .pushes import Push
-from .scenario_config import Scenario, load_scenario
+# Headless rendering by default (before anything imports mujoco): EGL when there is no display.
+if "MUJOCO_GL" not in os.environ and not os.environ.get("DISPLAY"):
+    os.environ["MUJOCO_GL"] = "egl"
+
+from gymnasium.envs.registration import register, registry  # noqa: E402
+
+from .pushes import Push  # noqa: E402
+from .scenario_config import Scenario, load_scenario  # noqa: E402
 
 __all__ = ["Push", "Scenario", "load_scenario", "ENV_IDS"]
 __version__ = "0.1.0"

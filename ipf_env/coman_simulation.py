@@ -236,7 +236,8 @@ class ComanSimulation:
         """``n`` physics steps with the servo set points ramped linearly to ``q_next``."""
         m, d = self.model, self.data
         ctrl_next = d.ctrl.copy()
-        self.tracker.ctrl_from_qpos(q_next, ctrl_next, self.tracker.tau_ff)
+        qvel_ref = (q_next - q_prev) / (n * self.h) if self.tracking.velocity_lead else None
+        self.tracker.ctrl_from_qpos(q_next, ctrl_next, self.tracker.tau_ff, qvel_ref)
         np.clip(ctrl_next, m.actuator_ctrlrange[:, 0], m.actuator_ctrlrange[:, 1], out=ctrl_next)
         delta = (ctrl_next - d.ctrl) / n
         root = self.ix.root_body

@@ -43,6 +43,7 @@ class TrackingConfig(BaseModel):
         0.0, ge=-0.1, le=0.02,
         description="NMPC h_c_ref = CoM height of the home posture + this, m (negative: more knee bend)")
     com_feedback: float = Field(0.0, ge=0.0, le=50.0, description="extra CoM position feedback gain in the IK target, 1/s")
+    velocity_lead: bool = Field(True, description="servo set-point lead (kv/kp) qdot_ref: damp the velocity error, not the velocity")
     state_feedback_gain: float = Field(
         0.2, ge=0.0, le=1.0,
         description="NMPC initial state = prediction + gain (measurement - prediction); 1 = raw measurement")
@@ -97,6 +98,11 @@ class WholeBodyTracker:
         jnt = model.actuator_trnid[:, 0]
         self._dof = {s: model.jnt_dofadr[jnt[index.act_leg[s]]] for s in ("L", "R")}
         self._kp = {s: model.actuator_gainprm[index.act_leg[s], 0].copy() for s in ("L", "R")}
+        # MuJoCo's position servo damps the absolute joint velocity (-kv qdot); a set-point lead
+        # of (kv / kp) qdot_ref turns that into damping of the velocity *error*
+        self._lead = {s: -model.actuator_biasprm[index.act_leg[s], 2] / model.actuator_gainprm[index.act_leg[s], 0]
+                      for s in ("L", "R")}
+        self._lead_waist = -model.actuator_biasprm[index.act_waist, 2] / model.actuator_gainprm[index.act_waist, 0]
         self._foot_body = {s: model.site_bodyid[index.ankle_site[s]] for s in ("L", "R")}
         self._jacp = np.zeros((3, model.nv))
         self._bias = np.zeros(model.nv)
@@ -151,14 +157,21 @@ class WholeBodyTracker:
         self.com_offset = self.com_minus_pelvis(q)
         return q
 
-    def ctrl_from_qpos(self, qpos: np.ndarray, ctrl: np.ndarray, tau: dict[str, np.ndarray] | None = None) -> None:
-        """Joint targets (plus feed-forward torques as set-point shifts) into the position servos."""
+    def ctrl_from_qpos(self, qpos: np.ndarray, ctrl: np.ndarray, tau: dict[str, np.ndarray] | None = None,
+                       qvel: np.ndarray | None = None) -> None:
+        """Joint targets into the position servos, with feed-forward torques (``tau / kp``) and
+        the velocity lead ``(kv / kp) qdot_ref`` (``qvel`` indexed like qpos) as set-point shifts."""
         ix = self.ix
         for side in ("L", "R"):
-            ctrl[ix.act_leg[side]] = qpos[ix.qpos_leg[side]]
+            a = ix.act_leg[side]
+            ctrl[a] = qpos[ix.qpos_leg[side]]
             if tau is not None:
-                ctrl[ix.act_leg[side]] += tau[side] / self._kp[side]
+                ctrl[a] += tau[side] / self._kp[side]
+            if qvel is not None:
+                ctrl[a] += self._lead[side] * qvel[ix.qpos_leg[side]]
         ctrl[ix.act_waist] = qpos[ix.qpos_waist]
+        if qvel is not None:
+            ctrl[ix.act_waist] += self._lead_waist * qvel[ix.qpos_waist]
 
 
 def swing_height(phase: float, z0: float, z1: float, lift: float, rise: float = 0.3) -> float:

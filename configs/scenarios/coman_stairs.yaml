@@ -9,5 +9,5 @@ gait: {step_duration: 0.8, step_length: 0.25, step_width: 0.145,
        step_heights: [0.0, 0.05, 0.05, 0.10, 0.10, 0.15, 0.15, 0.20, 0.20]}
 replan_period: 0.05
 # The IPF's legs are telescopic, COMAN's are not: the trailing leg, still on the lower stair
-# while the CoM rises, would straighten. Bend the knees 3 cm more.
-tracking: {com_height_offset: -0.03, lift: 0.06}
+# while the CoM rises, would straighten: bend the knees 3 cm more and lift it sooner.
+tracking: {com_height_offset: -0.03, hold_fraction: 0.05, lift: 0.06}

@@ -494,8 +494,9 @@ def main(argv=None) -> None:
     for fname, (model_file, name, terrain) in scenes.items():
         root, world = scene_root(model_file, name)
         if terrain == "stairs":
-            # 4 risers of 0.05 m, treads of 0.25 m, first riser at x = 0.15 m, 1.0 m top platform
-            add_stairs(world, 0.15, 0.05, 0.25, 4, 1.0)
+            # 4 risers of 0.05 m, treads of 0.5 m (two 0.25 m steps per stair for a 0.2 m foot
+            # spanning [-0.07, 0.13] about the ankle), first riser at x = 0.15 m, 1.0 m platform
+            add_stairs(world, 0.15, 0.05, 0.5, 4, 1.0)
         elif terrain == "passage":
             # ceiling: underside at z = 0.91 m over x in [0.4, 1.6] m, 1.0 m wide, 0.05 m thick
             env_geom(world, "ceiling", [0.6, 0.5, 0.025], [1.0, 0.0, 0.91 + 0.025], rgba="0.6 0.45 0.35 0.8")

@@ -14,11 +14,11 @@
     <light name="sun" pos="0 0 3" dir="0 0 -1" directional="true" diffuse="0.5 0.5 0.5" />
     <geom name="floor" type="plane" size="0 0 0.05" material="grid" contype="1" conaffinity="2" friction="1 0.005 0.0001" />
     <camera name="track" mode="trackcom" pos="0.3 -2.4 0.8" xyaxes="1 0 0 0 0.3 1" />
-    <geom name="stair1" type="box" size="0.125 0.5 0.025" pos="0.275 0 0.025" contype="1" conaffinity="2" rgba="0.55 0.55 0.5 1" />
-    <geom name="stair2" type="box" size="0.125 0.5 0.05" pos="0.525 0 0.05" contype="1" conaffinity="2" rgba="0.45 0.45 0.42 1" />
-    <geom name="stair3" type="box" size="0.125 0.5 0.075" pos="0.775 0 0.075" contype="1" conaffinity="2" rgba="0.55 0.55 0.5 1" />
-    <geom name="stair4" type="box" size="0.125 0.5 0.1" pos="1.025 0 0.1" contype="1" conaffinity="2" rgba="0.45 0.45 0.42 1" />
-    <geom name="stair_platform" type="box" size="0.5 0.5 0.1" pos="1.65 0 0.1" contype="1" conaffinity="2" rgba="0.55 0.55 0.5 1" />
+    <geom name="stair1" type="box" size="0.25 0.5 0.025" pos="0.4 0 0.025" contype="1" conaffinity="2" rgba="0.55 0.55 0.5 1" />
+    <geom name="stair2" type="box" size="0.25 0.5 0.05" pos="0.9 0 0.05" contype="1" conaffinity="2" rgba="0.45 0.45 0.42 1" />
+    <geom name="stair3" type="box" size="0.25 0.5 0.075" pos="1.4 0 0.075" contype="1" conaffinity="2" rgba="0.55 0.55 0.5 1" />
+    <geom name="stair4" type="box" size="0.25 0.5 0.1" pos="1.9 0 0.1" contype="1" conaffinity="2" rgba="0.45 0.45 0.42 1" />
+    <geom name="stair_platform" type="box" size="0.5 0.5 0.1" pos="2.65 0 0.1" contype="1" conaffinity="2" rgba="0.55 0.55 0.5 1" />
   </worldbody>
   <keyframe>
     <key name="home" qpos="0 0 0.4668 1 0 0 0 0 0 0 0 -0.1 0 -0.3 0 0 0 0 0.1 0 -0.3 0 0 0 -0.4588336504 0 0 0.9796050154 0 -0.5207713651 -0.4588336504 0 0 0.9796050154 0 -0.5207713651" ctrl="0 0 0 0 -0.1 0 -0.3 0 0 0 0 0.1 0 -0.3 0 0 0 -0.4588336504 0 0 0.9796050154 0 -0.5207713651 -0.4588336504 0 0 0.9796050154 0 -0.5207713651" />
