@@ -44,6 +44,7 @@ class TrackingConfig(BaseModel):
         description="NMPC h_c_ref = CoM height of the home posture + this, m (negative: more knee bend)")
     com_feedback: float = Field(0.0, ge=0.0, le=50.0, description="extra CoM position feedback gain in the IK target, 1/s")
     velocity_lead: bool = Field(True, description="servo set-point lead (kv/kp) qdot_ref: damp the velocity error, not the velocity")
+    waist_velocity_lead: bool = Field(True, description="the same lead on the waist joints (the flywheel)")
     state_feedback_gain: float = Field(
         0.2, ge=0.0, le=1.0,
         description="NMPC initial state = prediction + gain (measurement - prediction); 1 = raw measurement")
@@ -170,7 +171,7 @@ class WholeBodyTracker:
             if qvel is not None:
                 ctrl[a] += self._lead[side] * qvel[ix.qpos_leg[side]]
         ctrl[ix.act_waist] = qpos[ix.qpos_waist]
-        if qvel is not None:
+        if qvel is not None and self.config.waist_velocity_lead:
             ctrl[ix.act_waist] += self._lead_waist * qvel[ix.qpos_waist]
 
 

@@ -16,7 +16,7 @@ from .pushes import force_at  # noqa: E402
 ARROW_SCALE = 0.003
 
 
-def make_camera(distance: float = 2.2, azimuth: float = 135.0, elevation: float = -15.0) -> mujoco.MjvCamera:
+def make_camera(distance: float = 2.0, azimuth: float = 150.0, elevation: float = -12.0) -> mujoco.MjvCamera:
     cam = mujoco.MjvCamera()
     cam.type = mujoco.mjtCamera.mjCAMERA_FREE
     cam.distance = distance
