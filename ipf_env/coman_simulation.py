@@ -204,8 +204,9 @@ class ComanSimulation:
         ramp = np.clip((dcm - tc.innovation_low) / max(tc.innovation_high - tc.innovation_low, 1e-9), 0.0, 1.0)
         K = np.array([K0, K0, K0])
         K[:2] = K0 + (1.0 - K0) * ramp
+        Ka = K0 if tc.angle_feedback_gain is None else tc.angle_feedback_gain
         return IPFState(pos[:3] + K * (meas.com - pos[:3]), vel[:3] + K * (meas.com_vel - vel[:3]),
-                        pos[3:] + K0 * (meas.angles - pos[3:]), vel[3:] + K0 * (meas.angle_rates - vel[3:]))
+                        pos[3:] + Ka * (meas.angles - pos[3:]), vel[3:] + Ka * (meas.angle_rates - vel[3:]))
 
     # ------------------------------------------------------------------------------------
     def _weight_shift(self, n_ticks: int) -> None:

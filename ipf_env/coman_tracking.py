@@ -48,6 +48,8 @@ class TrackingConfig(BaseModel):
     state_feedback_gain: float = Field(
         0.2, ge=0.0, le=1.0,
         description="NMPC initial state = prediction + gain (measurement - prediction); 1 = raw measurement")
+    angle_feedback_gain: float | None = Field(
+        None, ge=0.0, le=1.0, description="observer gain of the body angles (None: state_feedback_gain)")
     innovation_low: float = Field(0.01, ge=0.0, description="DCM innovation below which the gain is state_feedback_gain, m")
     innovation_high: float = Field(0.03, gt=0.0, description="DCM innovation above which the measurement is taken whole, m")
 
