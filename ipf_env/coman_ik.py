@@ -86,8 +86,3 @@ def waist_angles(roll: float, pitch: float, lat_axis: np.ndarray) -> np.ndarray:
     """[WaistLat, WaistSag, WaistYaw] giving the torso a roll and pitch relative to the pelvis."""
     q_lat = roll / lat_axis[0]
     return np.array([q_lat, pitch, -lat_axis[2] * q_lat])
-
-
-def level_rotation(yaw: float = 0.0) -> np.ndarray:
-    c, s = math.cos(yaw), math.sin(yaw)
-    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])

@@ -138,8 +138,6 @@ class ComanSimulation:
         self.tracker.com_offset = self.tracker.com_minus_pelvis(self.home_qpos)
         d.ctrl[:] = self.home_ctrl
         self.ankle_target = {s: d.site_xpos[self.ix.ankle_site[s]].copy() for s in ("L", "R")}
-        for s in ("L", "R"):
-            self.ankle_target[s][2] -= 0.0
         self.step_index = 0
         side = self.stance_side(0)
         self._support = self._foot_support(side)

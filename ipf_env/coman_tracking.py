@@ -24,7 +24,7 @@ import mujoco
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
-from .coman_ik import leg_ik, level_rotation, waist_angles
+from .coman_ik import leg_ik, waist_angles
 from .coman_model import ComanIndex
 
 
@@ -90,10 +90,8 @@ class WholeBodyTracker:
         self.ix = index
         self.config = config
         self.kin = mujoco.MjData(model)  # kinematic copy for the CoM-pelvis offset
-        self.home = home_qpos.copy()
         self.q_target = home_qpos.copy()
         self.com_offset = np.zeros(3)
-        self._R_level = level_rotation()
         self.reachable = True
         self.mass = float(np.sum(model.body_mass))
         self.gravity = float(-model.opt.gravity[2])

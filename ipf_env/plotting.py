@@ -29,7 +29,8 @@ def plot_result(result, path: str | Path) -> Path:
     fig.suptitle(title)
 
     ax = axes[0, 0]
-    point = "point" in result.summary.get("nmpc", "") or np.allclose(result.summary.get("sole", [1]), 0)
+    cop = result.scenario.nmpc_config().cop
+    point = cop.x.low == cop.x.high and cop.y.low == cop.y.high
     supports = np.unique(np.round(tr["support"], 5), axis=0)
     for s in supports:
         if point:

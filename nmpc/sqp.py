@@ -33,7 +33,7 @@ def solve_sqp(problem: MPCProblem, X0: np.ndarray, builder: QPBuilder, max_itera
 
     A failed QP stops the loop and keeps the last iterate (``X0`` if the first failed).
     """
-    X = np.minimum(np.maximum(X0, problem.lb), problem.ub)
+    X = problem.clip_to_bounds(X0)
     free = builder.free
     term = np.inf
     dX = np.zeros_like(X)
