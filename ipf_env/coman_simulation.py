@@ -63,6 +63,7 @@ class ComanSimulation:
         self.model = mujoco.MjModel.from_xml_path(str(scene_path(self.scene)))
         self.data = mujoco.MjData(self.model)
         self.ix: ComanIndex = index_model(self.model)
+        self._foot_geom_set = frozenset(self.ix.foot_geoms["L"]) | frozenset(self.ix.foot_geoms["R"])
         key = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_KEY, "home")
         if key < 0:
             raise ConfigError(f"scene {self.scene!r} has no 'home' keyframe")
@@ -269,7 +270,7 @@ class ComanSimulation:
     def measured_cop(self) -> np.ndarray:
         """CoP of the foot-ground contact forces (xy), or the support if no contact."""
         m, d = self.model, self.data
-        feet = set(self.ix.foot_geoms["L"]) | set(self.ix.foot_geoms["R"])
+        feet = self._foot_geom_set
         f6 = np.zeros(6)
         total, moment = 0.0, np.zeros(2)
         for i in range(d.ncon):
