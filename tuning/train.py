@@ -15,8 +15,11 @@ The final policy is ``RUN/policy.zip``.
 from __future__ import annotations
 
 import argparse
+import io
+import os
 import re
 import sys
+import zipfile
 from pathlib import Path
 
 import yaml
@@ -43,13 +46,59 @@ def seeded_eval_callback(eval_env, seed: int, **kwargs):
     return SeededEvalCallback(eval_env, **kwargs)
 
 
+def _atomic_write(path: Path, write) -> None:
+    """Write through ``write(buffer)`` into memory, then into ``path`` by an atomic rename, so that a
+    process killed mid-save leaves either the old file or the whole new one, never a torn one."""
+    buf = io.BytesIO()
+    write(buf)
+    part = path.with_name(f".{path.name}.part")
+    with open(part, "wb") as f:
+        f.write(buf.getvalue())
+        f.flush()
+        os.fsync(f.fileno())
+    os.replace(part, path)
+
+
+def atomic_checkpoint_callback(save_freq: int, save_path: Path, save_replay_buffer: bool):
+    """SB3's ``CheckpointCallback`` with atomic writes (the replay buffer first, then the model, whose
+    presence marks the checkpoint complete)."""
+    from stable_baselines3.common.callbacks import CheckpointCallback
+
+    class AtomicCheckpointCallback(CheckpointCallback):
+        def _on_step(self) -> bool:
+            if self.n_calls % self.save_freq == 0:
+                steps = self.num_timesteps
+                if self.save_replay_buffer and getattr(self.model, "replay_buffer", None) is not None:
+                    _atomic_write(save_path / f"rl_model_replay_buffer_{steps}_steps.pkl", self.model.save_replay_buffer)
+                _atomic_write(save_path / f"rl_model_{steps}_steps.zip", self.model.save)
+            return True
+
+    save_path.mkdir(parents=True, exist_ok=True)
+    return AtomicCheckpointCallback(save_freq, str(save_path), name_prefix="rl_model",
+                                    save_replay_buffer=save_replay_buffer)
+
+
+def _readable(path: Path) -> bool:
+    try:
+        with zipfile.ZipFile(path) as z:
+            return "data" in z.namelist() and z.testzip() is None
+    except (zipfile.BadZipFile, OSError):
+        return False
+
+
 def latest_checkpoint(run_dir: Path) -> Path | None:
+    """The newest complete checkpoint of the run; unreadable ones (a run killed mid-save by an older
+    version, a full disk) are reported and skipped."""
     found = []
     for p in (run_dir / "checkpoints").glob("rl_model_*_steps.zip"):
         m = CHECKPOINT.search(p.name)
         if m:
             found.append((int(m.group(1)), p))
-    return max(found)[1] if found else None
+    for _, p in sorted(found, reverse=True):
+        if p.stat().st_size > 0 and _readable(p):
+            return p
+        print(f"warning: skipping unreadable checkpoint {p}", file=sys.stderr)
+    return None
 
 
 def _algo(cfg: TrainConfig):
@@ -103,12 +152,12 @@ def make_model(cfg: TrainConfig, venv, run_dir: Path):
 
 def train(cfg: TrainConfig, run_dir: Path, resume: bool = False, progress: bool = True):
     """Train (or resume) and return the model; everything is written under ``run_dir``."""
-    from stable_baselines3.common.callbacks import CallbackList, CheckpointCallback
+    from stable_baselines3.common.callbacks import CallbackList
 
     run_dir.mkdir(parents=True, exist_ok=True)
-    checkpoint = latest_checkpoint(run_dir)
-    if checkpoint is not None and not resume:
+    if not resume and list((run_dir / "checkpoints").glob("rl_model_*_steps.zip")):
         raise ConfigError(f"{run_dir} already holds checkpoints; pass --resume {run_dir} to continue it")
+    checkpoint = latest_checkpoint(run_dir) if resume else None
     (run_dir / "config.yaml").write_text(yaml.safe_dump(cfg.model_dump(mode="json"), sort_keys=False))
     (run_dir / "algorithm.txt").write_text(cfg.algorithm + "\n")
     offset = resolve_offset(cfg)
@@ -129,8 +178,8 @@ def train(cfg: TrainConfig, run_dir: Path, resume: bool = False, progress: bool 
             model = make_model(cfg, venv, run_dir)
         per_env = lambda steps: max(steps // cfg.n_envs, 1)  # noqa: E731 (callbacks count vector steps)
         callbacks = CallbackList([
-            CheckpointCallback(per_env(cfg.checkpoint_freq), str(run_dir / "checkpoints"), name_prefix="rl_model",
-                               save_replay_buffer=cfg.algorithm == "sac"),
+            atomic_checkpoint_callback(per_env(cfg.checkpoint_freq), run_dir / "checkpoints",
+                                       save_replay_buffer=cfg.algorithm == "sac"),
             seeded_eval_callback(eval_env, cfg.eval.seed, n_eval_episodes=cfg.eval.n_episodes,
                                  eval_freq=per_env(cfg.eval.freq), best_model_save_path=str(run_dir),
                                  log_path=str(run_dir / "eval"), deterministic=True, verbose=0),

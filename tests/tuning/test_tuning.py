@@ -72,10 +72,13 @@ def test_resume_after_kill(tmp_path):
     proc.wait()
     saved = sorted(int(p.stem.split("_")[2]) for p in (run / "checkpoints").glob("rl_model_*_steps.zip"))
     assert saved and saved[-1] < 2048 and not (run / "policy.zip").exists()
+    # a torn newer checkpoint (what a kill mid-save without atomic writes leaves) is skipped
+    whole = (run / "checkpoints" / f"rl_model_{saved[-1]}_steps.zip").read_bytes()
+    (run / "checkpoints" / "rl_model_1792_steps.zip").write_bytes(whole[: len(whole) // 2])
     out = subprocess.run([sys.executable, "-m", "tuning.train", "--resume", str(run), "--no-progress"], cwd=ROOT,
                          capture_output=True, text=True, timeout=300)
     assert out.returncode == 0, out.stderr
-    assert f"({saved[-1]} steps)" in out.stdout
+    assert f"({saved[-1]} steps)" in out.stdout and "skipping unreadable checkpoint" in out.stderr
     from stable_baselines3 import PPO
 
     assert PPO.load(str(run / "policy.zip")).num_timesteps == 2048
