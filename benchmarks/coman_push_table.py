@@ -1,75 +1,176 @@
-"""Largest forward push COMAN recovers while stepping in place, per strategy set (paper Sec. IV-B.1).
+"""Largest forward push recovered while stepping in place, per strategy set (paper Sec. IV-B.1).
 
-    python -m benchmarks.coman_push_table --out DIR [--step 5] [--time 2.4]
+    python -m benchmarks.coman_push_table --out DIR [--step 5] [--onsets 2.0:2.8:0.05] [--plants coman,ipf]
 
 For ``ablation_ankle`` (ankle only), ``ablation_ankle_hip`` (ankle + hip) and
 ``finite_feet`` (ankle + hip + stepping + height), the push of
-``configs/scenarios/coman_push_step_in_place.yaml`` (forward, 0.1 s, at 2.4 s on the
-simulation clock: mid-step) is bisected to ``--step`` N: the largest force after which the
-robot does not fall within the 6 s run. Also run at a touchdown onset (``--touchdown``) to
-show the phase dependence. Writes ``DIR/push_table.json`` and ``DIR/push_table.md``.
+``configs/scenarios/coman_push_step_in_place.yaml`` (forward, 0.1 s; 2.4 s on the
+simulation clock is mid-step) is applied at every force of a ``--step`` N grid and every
+onset of ``--onsets`` (the gait starts at 1.2 s; one step is 0.8 s), on the MuJoCo COMAN and
+on the reduced IPF plant (same NMPC, same gait, same push on the gait clock). The largest
+recovered force of one onset is the largest grid force *with every smaller one recovered*
+(falling is not monotonic in the force on the robot: a bisection would pick either side of
+a gap). Reported per config: the force at the paper's onset (2.4 s), and the mean over the
+onsets with a 95 % t-interval and the paired difference to the previous strategy set.
+Writes ``DIR/push_table.json`` (every run) and ``DIR/push_table.md``.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import math
 import time
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
+import numpy as np
+from tqdm.auto import tqdm
+
 from ipf_env.coman_simulation import ComanSimulation
+from ipf_env.ipf_simulation import IPFSimulation
 from ipf_env.pushes import Push
 from ipf_env.scenario_config import load_scenario
 
 CONFIGS = {"ablation_ankle": "ankle", "ablation_ankle_hip": "ankle + hip", "finite_feet": "ankle + hip + stepping + height"}
 PAPER_N = {"ablation_ankle": 100, "ablation_ankle_hip": 125, "finite_feet": 155}
+PAPER_ONSET = 2.4  # s, simulation clock
 
 
-def recovers(nmpc: str, force: float, onset: float) -> bool:
+def recovers(plant: str, nmpc: str, force: float, onset: float) -> bool:
+    """One run: does the robot (or the IPF) survive the forward push of ``force`` N at ``onset``?"""
     sc = load_scenario("coman_push_step_in_place")
-    sc = sc.model_copy(update={"nmpc": nmpc, "pushes": (Push(time=onset, duration=0.1, force=(force, 0.0, 0.0)),)})
-    sim = ComanSimulation(sc, record=False)
-    while sim.time < sc.duration - 1e-9 and not sim.fell:
+    shift = sc.tracking_config().weight_shift_duration  # the IPF has no standing phase
+    coman = plant == "coman"
+    t0 = onset if coman else onset - shift
+    sc = sc.model_copy(update={"nmpc": nmpc, "plant": plant,
+                               "pushes": (Push(time=t0, duration=0.1, force=(force, 0.0, 0.0)),)})
+    sim = ComanSimulation(sc, record=False) if coman else IPFSimulation(sc, record=False)
+    end = sc.duration if coman else sc.duration - shift
+    while sim.time < end - 1e-9 and not sim.fell:
         sim.control_step()
     return not sim.fell
 
 
-def largest_force(nmpc: str, onset: float, step: float, hi: float = 500.0) -> dict:
-    """Bisection on a grid of ``step`` N (assumes falling is monotonic in the force)."""
-    start = time.perf_counter()
-    lo_k, hi_k = 0, int(hi // step)
-    if recovers(nmpc, hi_k * step, onset):
-        return {"force_N": hi_k * step, "bracket": None, "seconds": time.perf_counter() - start}
-    while hi_k - lo_k > 1:
-        mid = (lo_k + hi_k) // 2
-        if recovers(nmpc, mid * step, onset):
-            lo_k = mid
-        else:
-            hi_k = mid
-    return {"force_N": lo_k * step, "first_fall_N": hi_k * step, "seconds": time.perf_counter() - start}
+def scan(plant: str, nmpc: str, onset: float, forces: list[float], extra: int = 2) -> dict[float, bool]:
+    """Outcomes up the force grid until the first fall, and ``extra`` forces beyond it (to show
+    gaps: on the robot a larger push is sometimes recovered after a smaller one was not)."""
+    outcomes: dict[float, bool] = {}
+    left = None
+    for f in forces:
+        outcomes[f] = recovers(plant, nmpc, f, onset)
+        if not outcomes[f] and left is None:
+            left = extra
+        elif left is not None:
+            left -= 1
+        if left is not None and left <= 0:
+            break
+    return outcomes
+
+
+def _scan(args):
+    return scan(*args)
+
+
+def largest_recovered(outcomes: dict[float, bool]) -> float:
+    """Largest force with every smaller grid force recovered (0 if the smallest one fails)."""
+    best = 0.0
+    for f in sorted(outcomes):
+        if not outcomes[f]:
+            break
+        best = f
+    return best
+
+
+def t_interval(x: np.ndarray) -> tuple[float, float]:
+    """Mean and 95 % half-width (Student t) of ``x``."""
+    from scipy import stats
+
+    n = len(x)
+    if n < 2:
+        return float(np.mean(x)), float("nan")
+    return float(np.mean(x)), float(stats.t.ppf(0.975, n - 1) * np.std(x, ddof=1) / math.sqrt(n))
+
+
+def hip_authority(nmpc: str = "ablation_ankle_hip", push_duration: float = 0.1) -> dict:
+    """Upper bound of what the flywheel adds to a push the ankle alone survives.
+
+    With the CoP at the toe, the DCM excess ``e`` obeys ``e' = omega e - tau / (m h omega)``
+    (eq. 1 linearised). A flywheel that starts at rest and ends at rest within the pitch
+    limit ``theta_max`` contributes at most ``int e^{-omega t} tau dt / (m h omega) ~=
+    I theta_max / (m h)`` of DCM (first order in the manoeuvre time), i.e. a push of
+    ``F = m omega e / dt`` more, for a push of duration ``dt``.
+    """
+    from nmpc.config import load_nmpc_config
+
+    cfg = load_nmpc_config(nmpc)
+    m, h, I = cfg.model.mass, cfg.model.com_height, cfg.model.inertia_y
+    theta = max(abs(cfg.limits.pitch.low), abs(cfg.limits.pitch.high))
+    e = I * theta / (m * h)
+    return {"inertia_y": I, "pitch_max_rad": theta, "dcm_m": e, "force_N": m * cfg.model.omega * e / push_duration}
+
+
+def parse_onsets(text: str) -> list[float]:
+    if ":" in text:
+        a, b, s = (float(v) for v in text.split(":"))
+        return [round(a + k * s, 6) for k in range(int(round((b - a) / s)) + 1)]
+    return [float(v) for v in text.split(",")]
 
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", required=True)
-    parser.add_argument("--step", type=float, default=5.0)
-    parser.add_argument("--time", type=float, default=2.4, help="push onset on the simulation clock, s")
-    parser.add_argument("--touchdown", type=float, default=2.8, help="second onset, at a touchdown, s")
+    parser.add_argument("--step", type=float, default=5.0, help="force grid step, N")
+    parser.add_argument("--max-force", type=float, default=320.0, help="largest force of the grid, N")
+    parser.add_argument("--onsets", default="2.0:2.8:0.05", help="a:b:step or a,b,c (simulation clock, s)")
+    parser.add_argument("--plants", default="coman,ipf")
     parser.add_argument("--workers", type=int, default=2)
     args = parser.parse_args(argv)
-    jobs = [(name, onset) for onset in (args.time, args.touchdown) for name in CONFIGS]
+    onsets = parse_onsets(args.onsets)
+    if PAPER_ONSET not in onsets:
+        onsets = sorted(onsets + [PAPER_ONSET])
+    forces = [round(args.step * k, 6) for k in range(1, int(args.max_force // args.step) + 1)]
+    plants = args.plants.split(",")
+    jobs = [(p, n, o, forces) for p in plants for n in CONFIGS for o in onsets]
+    start = time.perf_counter()
     with ProcessPoolExecutor(args.workers) as pool:
-        results = list(pool.map(largest_force, [j[0] for j in jobs], [j[1] for j in jobs], [args.step] * len(jobs)))
-    table = {f"{name}@{onset}": r for (name, onset), r in zip(jobs, results)}
+        results = list(tqdm(pool.map(_scan, jobs), total=len(jobs), desc="force scans", unit="scan"))
+    wall = time.perf_counter() - start
+    runs: dict = {}
+    for (p, n, o, _), outcomes in zip(jobs, results):
+        runs.setdefault(p, {}).setdefault(n, {})[o] = outcomes
+    n_runs = sum(len(r) for r in results)
+    table: dict = {"onsets_s": onsets, "force_step_N": args.step, "wall_s": wall, "plants": {}}
+    lines = ["| strategies (config) | paper | plant | at 2.4 s (mid-step) | mean over onsets (95 % CI) | "
+             "paired gain over the row above |", "|---|---|---|---|---|---|"]
+    for p in plants:
+        prev = None
+        table["plants"][p] = {}
+        for n, label in CONFIGS.items():
+            per_onset = np.array([largest_recovered(runs[p][n][o]) for o in onsets])
+            mean, half = t_interval(per_onset)
+            entry = {"per_onset_N": per_onset.tolist(), "at_paper_onset_N": float(per_onset[onsets.index(PAPER_ONSET)]),
+                     "mean_N": mean, "ci95_N": half,
+                     "outcomes": {str(o): {str(f): ok for f, ok in runs[p][n][o].items()} for o in onsets}}
+            gain = ""
+            if prev is not None:
+                gm, gh = t_interval(per_onset - prev)
+                entry["paired_gain_N"], entry["paired_gain_ci95_N"] = gm, gh
+                gain = f"{gm:+.1f} ± {gh:.1f} N"
+            table["plants"][p][n] = entry
+            lines.append(f"| {label} (`{n}`) | {PAPER_N[n]} N | {p} | {entry['at_paper_onset_N']:.0f} N | "
+                         f"{mean:.1f} ± {half:.1f} N | {gain} |")
+            prev = per_onset
+    bound = hip_authority()
+    table["hip_authority_bound"] = bound
+    lines.append(f"\nHip (flywheel) authority bound: I_y theta_max / (m h) = {bound['inertia_y']:.4g} * "
+                 f"{bound['pitch_max_rad']:.4f} / (m h) = {1000 * bound['dcm_m']:.1f} mm of DCM = "
+                 f"{bound['force_N']:.1f} N of a 0.1 s push")
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     (out / "push_table.json").write_text(json.dumps(table, indent=2))
-    lines = [f"| strategies (config) | paper | push at {args.time} s (mid-step) | push at {args.touchdown} s (touchdown) |",
-             "|---|---|---|---|"]
-    for name, label in CONFIGS.items():
-        a, b = table[f"{name}@{args.time}"], table[f"{name}@{args.touchdown}"]
-        lines.append(f"| {label} (`{name}`) | {PAPER_N[name]} N | {a['force_N']:.0f} N | {b['force_N']:.0f} N |")
+    lines.append(f"\n{n_runs} runs, {len(onsets)} onsets {onsets[0]}..{onsets[-1]} s, {args.step:g} N grid, "
+                 f"{wall:.0f} s wall on {args.workers} workers")
     (out / "push_table.md").write_text("\n".join(lines) + "\n")
     print("\n".join(lines))
     return 0

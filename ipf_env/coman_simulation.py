@@ -356,6 +356,13 @@ class ComanSimulation:
         F = self.tracker.mass * (plan.com_acc[k] + np.array([0.0, 0.0, self.tracker.gravity]))
         cop = np.array([plan.cop[k, 0], plan.cop[k, 1], self._support[2]])
         self.tracker.feedforward({stance: (F, cop)})
+        if tc.torso_feedback > 0.0:
+            # on a point contact the ankle is passive: the torso's world angle (the NMPC's flywheel)
+            # is set by the stance hip alone, so that loop is closed in the world frame
+            roll, pitch = roll_pitch(self.data.xmat[self.ix.torso_body].reshape(3, 3))
+            leg = self.ix.qpos_leg[stance]  # HipSag, HipLat, HipYaw, KneeSag, AnkLat, AnkSag
+            q[leg[0]] += tc.torso_feedback * (pitch - pos[4])
+            q[leg[1]] += tc.torso_feedback * (roll - pos[3])
         return q
 
     def _finish_step(self) -> None:

@@ -52,6 +52,10 @@ class TrackingConfig(BaseModel):
         None, ge=0.0, le=1.0, description="observer gain of the body angles (None: state_feedback_gain)")
     innovation_low: float = Field(0.01, ge=0.0, description="DCM innovation below which the gain is state_feedback_gain, m")
     innovation_high: float = Field(0.03, gt=0.0, description="DCM innovation above which the measurement is taken whole, m")
+    torso_feedback: float = Field(
+        0.0, ge=0.0, le=3.0,
+        description="stance hip (HipLat, HipSag) set points += this x (measured - planned) torso world roll/pitch, "
+                    "rad/rad; for point feet, whose passive ankle leaves the torso's world angle to the stance hip")
 
 
 def quintic_step(p: float, v: float, a: float, target: float, remaining: float, dt: float) -> tuple[float, float, float]:

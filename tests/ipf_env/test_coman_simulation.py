@@ -52,3 +52,15 @@ def test_shipped_coman_scenarios_load():
         sc = load_scenario(name)
         assert sc.plant == "coman"
         sc.tracking_config()
+
+
+def test_point_feet_torso_feedback_holds_the_flywheel():
+    """On point feet the passive ankle leaves the torso's world angle to the stance hip: without
+    the world-frame loop it pitches far beyond the NMPC's +-10 deg; with it, it stays within the limits."""
+    sc = load_scenario("coman_passage_point_feet")
+    pitch = {}
+    for k in (0.0, 1.0):
+        r = run_coman(sc.model_copy(update={"duration": 1.8, "tracking": {**sc.tracking, "torso_feedback": k}}))
+        assert not r.summary["fell"]
+        pitch[k] = float(np.degrees(np.abs(r.trajectory["angles"][:, 1]).max()))
+    assert pitch[0.0] > 15.0 and pitch[1.0] < 10.0
