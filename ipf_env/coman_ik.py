@@ -86,3 +86,7 @@ def waist_angles(roll: float, pitch: float, lat_axis: np.ndarray) -> np.ndarray:
     """[WaistLat, WaistSag, WaistYaw] giving the torso a roll and pitch relative to the pelvis."""
     q_lat = roll / lat_axis[0]
     return np.array([q_lat, pitch, -lat_axis[2] * q_lat])
+
+def roll_pitch(R: np.ndarray) -> tuple[float, float]:
+    """Roll and pitch (ZYX Euler) of a rotation matrix."""
+    return math.atan2(R[2, 1], R[2, 2]), math.asin(max(-1.0, min(1.0, -R[2, 0])))

@@ -27,6 +27,7 @@ from nmpc.exceptions import ConfigError
 from nmpc.gait import periodic_initial_state
 
 from .coman_model import ComanIndex, index_model, scene_path
+from .coman_wbc import WholeBodyQP
 from .coman_tracking import SwingFoot, TrackingConfig, WholeBodyTracker, min_jerk, quintic_step, roll_pitch, swing_height
 from .ipf_simulation import RECORD_PERIOD, summarize
 from .pushes import Push, force_at
@@ -45,7 +46,7 @@ def default_scene(scenario: Scenario, point_feet: bool) -> str:
         return scenario.scene
     if point_feet:
         return "passage" if scenario.passages else "point_feet"
-    if any(h != 0.0 for h in scenario.gait.step_heights):
+    if any(h != 0.0 for h in scenario.gait.step_heights) or any(h != 0.0 for _, h in scenario.gait.terrain):
         return "stairs"
     return "flat"
 
@@ -64,6 +65,7 @@ class ComanSimulation:
         self.data = mujoco.MjData(self.model)
         self.ix: ComanIndex = index_model(self.model)
         self._foot_geom_set = frozenset(self.ix.foot_geoms["L"]) | frozenset(self.ix.foot_geoms["R"])
+        self._ceiling = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_GEOM, "ceiling")  # -1: no ceiling
         key = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_KEY, "home")
         if key < 0:
             raise ConfigError(f"scene {self.scene!r} has no 'home' keyframe")
@@ -85,6 +87,15 @@ class ComanSimulation:
         self.controller = controller
         self.omega = controller.config.model.omega
         self.tracker = WholeBodyTracker(self.model, self.ix, self.tracking, self.home_qpos)
+        self.wbc = None
+        if self.tracking.controller == "wbc":
+            if not point:
+                raise ConfigError("tracking.controller = 'wbc' needs point feet (a single stance contact point)")
+            if self.tracking.weight_shift_duration != 0.0:
+                raise ConfigError("tracking.controller = 'wbc' starts stepping at once: set "
+                                  f"tracking.weight_shift_duration to 0 (got {self.tracking.weight_shift_duration})")
+            WholeBodyQP.make_torque_motors(self.model)  # after the tracker read the servo gains
+            self.wbc = WholeBodyQP(self.model, self.ix, self.tracking.wbc)
         h = self.model.opt.timestep
         self.h = h
         self.replan_ticks = self._ticks(scenario.replan_period, "replan_period")
@@ -137,7 +148,7 @@ class ComanSimulation:
         self.controller.reset()
         self.tracker.q_target[:] = self.home_qpos
         self.tracker.com_offset = self.tracker.com_minus_pelvis(self.home_qpos)
-        d.ctrl[:] = self.home_ctrl
+        d.ctrl[:] = 0.0 if self.wbc is not None else self.home_ctrl  # torques / servo set points
         self.ankle_target = {s: d.site_xpos[self.ix.ankle_site[s]].copy() for s in ("L", "R")}
         self.step_index = 0
         side = self.stance_side(0)
@@ -151,8 +162,14 @@ class ComanSimulation:
         self.traj = Recorder()
         self.plans = Recorder()
         self.max_cop_clamp = 0.0
+        self.ceiling_touches = 0  # control ticks (IK periods) with the robot touching the ceiling
         self.tick = -self.shift_ticks
+        if self.wbc is not None:
+            self.wbc.failures = 0
+            self.wbc._swing_prev = None
         self._weight_shift(self.shift_ticks)
+        if self.tracking.start_moving:
+            self._start_moving()
 
     def _sole_point(self, side: str) -> np.ndarray:
         """The point on the sole under the ankle's IK target."""
@@ -232,6 +249,37 @@ class ComanSimulation:
             if self.fell:
                 return
 
+    def _start_moving(self) -> None:
+        """Give the robot, as it stands, the CoM velocity ``omega (b0 - c)`` that puts its DCM on the
+        gait's initial offset ``b0`` (the stance feet stay still; joint velocities by differencing the IK)."""
+        m, d = self.model, self.data
+        c0 = d.subtree_com[self.ix.root_body].copy()
+        b0, _ = periodic_initial_state(self.gait, self.omega, self._support, self.controller.config.model.com_height)
+        v = np.zeros(3)
+        v[:2] = self.omega * (b0[:2] - c0[:2])
+        eps = 1e-4
+        tr = self.tracker
+        for _ in range(3):
+            qa = tr.solve(c0, np.zeros(2), self.ankle_target).copy()
+        for _ in range(3):
+            qb = tr.solve(c0 + v * eps, np.zeros(2), self.ankle_target).copy()
+        mujoco.mj_differentiatePos(m, d.qvel, eps, qa, qb)
+        tr.q_target[:] = d.qpos
+        tr.com_offset = tr.com_minus_pelvis(d.qpos)
+        mujoco.mj_forward(m, d)
+
+    def _wbc_step(self) -> None:
+        """Torques of the whole-body QP for the current state into ``ctrl`` (previous ones if it fails)."""
+        m, d = self.model, self.data
+        mujoco.mj_forward(m, d)
+        plan = self.plan
+        pos, vel, acc = plan.sample(self.time - plan.time)
+        stance = self.stance_side(self.step_index)
+        swing = OTHER[stance]
+        tau = self.wbc.torques(d, stance, swing, pos, vel, acc, self.ankle_target[swing], self.h, self.tracker.q_target)
+        if tau is not None:
+            np.clip(tau, m.actuator_ctrlrange[:, 0], m.actuator_ctrlrange[:, 1], out=d.ctrl)
+
     def _integrate(self, q_prev: np.ndarray, q_next: np.ndarray, n: int, force: np.ndarray) -> None:
         """``n`` physics steps with the servo set points ramped linearly to ``q_next``."""
         m, d = self.model, self.data
@@ -245,8 +293,12 @@ class ComanSimulation:
         if pushed:
             d.xfrc_applied[root, :3] = force
         record = self.recording and self.plan is not None
+        wbc = self.wbc is not None and self.plan is not None
         for _ in range(n):
-            d.ctrl += delta
+            if wbc:
+                self._wbc_step()
+            else:
+                d.ctrl += delta
             mujoco.mj_step(m, d)
             self.tick += 1
             if record and self.tick % self.record_ticks == 0 and self.tick >= 0:
@@ -266,6 +318,17 @@ class ComanSimulation:
         tilt = math.acos(max(-1.0, min(1.0, float(d.xmat[root, 8]))))
         far = math.hypot(cx - self._support[0], cy - self._support[1])
         return float(d.xpos[root, 2]) - self._support[2] < FALL_PELVIS_HEIGHT or tilt > FALL_TILT or far > FALL_DISTANCE
+
+    def _in_contact(self, side: str) -> bool:
+        return any(self._touches(g) for g in self.ix.foot_geoms[side])
+
+    def _touches(self, geom: int) -> bool:
+        d = self.data
+        for i in range(d.ncon):
+            c = d.contact[i]
+            if c.geom1 == geom or c.geom2 == geom:
+                return True
+        return False
 
     def measured_cop(self) -> np.ndarray:
         """CoP of the foot-ground contact forces (xy), or the support if no contact."""
@@ -300,6 +363,12 @@ class ComanSimulation:
             return
         ctl = self.controller
         t = self.time
+        if self.wbc is not None and self.plan is not None:
+            # point feet: the support is where the stance sphere touches (it lands off the ankle's xy)
+            side = self.stance_side(self.step_index)
+            if self._in_contact(side):
+                p = self.wbc.contact_point(self.data, side)
+                self._support = np.array([p[0], p[1], self._support[2]])
         gs = ctl.gait_state(max(self.gait_time, 0.0), self._support, self.step_index)
         plan = ctl.solve(self.estimated_state(), gs, t)
         self.plan = plan
@@ -315,6 +384,8 @@ class ComanSimulation:
             # split the interval at push boundaries so that forces start and stop on time
             self._integrate(q_prev, q_next, n, force)
             q_prev = q_next
+            if self._ceiling >= 0 and self._touches(self._ceiling):
+                self.ceiling_touches += 1
             if self._fallen():
                 self.fell = True
                 self.fall_time = self.time
@@ -345,7 +416,7 @@ class ComanSimulation:
                                                                remaining_xy, dt)
             z0 = sw.start[2]
             z1 = float(target[2]) + self.ix.ankle_to_sole - tc.touchdown_depth
-            z = swing_height(psi, z0, z1, tc.lift)
+            z = swing_height(min(psi / tc.swing_land_fraction, 1.0), z0, z1, tc.lift)
             self.ankle_target[swing] = np.array([sw.pos[0], sw.pos[1], z])
         com_target = pos[:3]
         if tc.com_feedback > 0.0:
@@ -396,6 +467,11 @@ class ComanSimulation:
         summary = summarize(self.scenario, "coman", trajectory, plans, self.steps, self.fell, self.fall_time,
                             self.controller, 0.0, self.pushes)
         summary["scene"] = self.scene
+        summary["controller"] = self.tracking.controller
+        if self._ceiling >= 0:
+            summary["ceiling_touches"] = self.ceiling_touches
+        if self.wbc is not None:
+            summary["wbc_failures"] = self.wbc.failures
         summary["nmpc_com_height"] = self.home_com_height
         return SimulationResult(self.scenario, "coman", trajectory, plans, self.steps, summary)
 

@@ -19,13 +19,15 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import Literal
 
 import mujoco
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
-from .coman_ik import leg_ik, waist_angles
+from .coman_ik import leg_ik, roll_pitch, waist_angles  # noqa: F401 (roll_pitch re-exported)
 from .coman_model import ComanIndex
+from .coman_wbc import WBCConfig
 
 
 class TrackingConfig(BaseModel):
@@ -52,6 +54,15 @@ class TrackingConfig(BaseModel):
         None, ge=0.0, le=1.0, description="observer gain of the body angles (None: state_feedback_gain)")
     innovation_low: float = Field(0.01, ge=0.0, description="DCM innovation below which the gain is state_feedback_gain, m")
     innovation_high: float = Field(0.03, gt=0.0, description="DCM innovation above which the measurement is taken whole, m")
+    controller: Literal["servo", "wbc"] = Field(
+        "servo", description="servo: IK joint targets to the position servos; wbc: torque-level whole-body QP "
+                             "(coman_wbc, point feet)")
+    wbc: WBCConfig = Field(default_factory=WBCConfig, description="gains and weights of the whole-body QP")
+    start_moving: bool = Field(
+        False, description="start the gait with the CoM velocity that puts the DCM on the gait's initial offset "
+                            "(point feet, which cannot shift their weight standing)")
+    swing_land_fraction: float = Field(
+        1.0, gt=0.5, le=1.0, description="the swing foot reaches the ground at this fraction of the swing")
     torso_feedback: float = Field(
         0.0, ge=0.0, le=3.0,
         description="stance hip (HipLat, HipSag) set points += this x (measured - planned) torso world roll/pitch, "
@@ -200,8 +211,3 @@ def smoothstep(x: float) -> float:
 
 def min_jerk(a: np.ndarray, b: np.ndarray, s: float) -> np.ndarray:
     return a + (b - a) * smoothstep(s)
-
-
-def roll_pitch(R: np.ndarray) -> tuple[float, float]:
-    """Roll and pitch (ZYX Euler) of a rotation matrix."""
-    return math.atan2(R[2, 1], R[2, 2]), math.asin(max(-1.0, min(1.0, -R[2, 0])))

@@ -92,7 +92,8 @@ class IPFSimulation:
         cfg = self.controller.config
         self.pushes = tuple(sc.pushes if pushes is None else pushes)
         self.controller.reset()
-        support = np.array([sc.start_x, gait.side(0) * gait.step_width / 2.0, gait.height(0)])
+        support = np.array([sc.start_x, gait.side(0) * gait.step_width / 2.0,
+                            gait.height_at(sc.start_x) if gait.terrain else gait.height(0)])
         com0, vel0 = periodic_initial_state(gait, cfg.model.omega, support, cfg.model.com_height)
         self.plant.reset(com0, vel0, support)
         self._push_ticks = sorted({int(round(p.time / self.h)) for p in self.pushes}

@@ -4,7 +4,8 @@ Step ``n`` (``n = 0`` is the initial stance) is the stance on foothold ``n`` ove
 ``[n T, (n + 1) T)``. The stance side alternates, starting with ``first_stance``.
 Foothold references are relative to the *actual* current support: each future step
 advances ``step_length`` and moves ``step_width`` towards the other side; its height is
-the terrain height ``step_heights[n]`` (the last value repeats).
+the terrain height ``step_heights[n]`` (the last value repeats), or, with ``terrain``, the
+height of the ground under the reference foothold's x.
 """
 
 from __future__ import annotations
@@ -30,6 +31,9 @@ class GaitConfig(BaseModel):
     step_heights: tuple[float, ...] = Field(
         (0.0,), description="terrain height of foothold n (n = 0: initial stance), m; last repeats"
     )
+    terrain: tuple[tuple[float, float], ...] = Field(
+        (), description="(x_start, height) pairs: from x_start on the ground is at height, m; when given, reference "
+                        "footholds take the height under their x and step_heights is ignored")
     first_stance: Literal["left", "right"] = Field("left", description="side of the initial stance foot")
     com_height_offsets: tuple[tuple[float, float, float], ...] = Field(
         (), description="(start_x, end_x, dh) windows in which h_c_ref is changed by dh (m)"
@@ -44,9 +48,25 @@ class GaitConfig(BaseModel):
             raise ValueError(f"step_heights must be finite and below 5 m, got {v}")
         return v
 
+    @field_validator("terrain")
+    @classmethod
+    def _terrain_sorted(cls, v: tuple[tuple[float, float], ...]) -> tuple[tuple[float, float], ...]:
+        xs = [x for x, _ in v]
+        if xs != sorted(xs) or not all(math.isfinite(x) and math.isfinite(h) and abs(h) < 5.0 for x, h in v):
+            raise ValueError(f"terrain must be finite (x_start, height) pairs with increasing x_start, got {v}")
+        return v
+
     def height(self, n: int) -> float:
-        """Terrain height under foothold ``n``, m."""
+        """Terrain height under foothold ``n`` (by index, ``step_heights``), m."""
         return float(self.step_heights[min(max(n, 0), len(self.step_heights) - 1)])
+
+    def height_at(self, x: float) -> float:
+        """Terrain height at ``x`` (``terrain``; 0 before its first x_start), m."""
+        h = 0.0
+        for x_start, height in self.terrain:
+            if x >= x_start:
+                h = height
+        return float(h)
 
     def side(self, n: int) -> int:
         """Stance side of step ``n``: +1 left, -1 right."""
@@ -134,7 +154,9 @@ def gait_state(gait: GaitConfig, time_in_gait: float, support: np.ndarray, n_fut
     for j in range(n_future + 1):
         k = n + 1 + j
         side_prev = gait.side(k - 1)
-        prev = np.array([prev[0] + gait.step_length, prev[1] - side_prev * gait.step_width, gait.height(k)])
+        x = prev[0] + gait.step_length
+        z = gait.height_at(x) if gait.terrain else gait.height(k)
+        prev = np.array([x, prev[1] - side_prev * gait.step_width, z])
         refs[j] = prev
     heights = np.array(
         [com_height + gait.com_height_offset(support[0])]

@@ -55,12 +55,66 @@ def test_shipped_coman_scenarios_load():
 
 
 def test_point_feet_torso_feedback_holds_the_flywheel():
-    """On point feet the passive ankle leaves the torso's world angle to the stance hip: without
-    the world-frame loop it pitches far beyond the NMPC's +-10 deg; with it, it stays within the limits."""
+    """Servo tracking on point feet: the passive ankle leaves the torso's world angle to the stance hip;
+    without the world-frame loop it pitches far beyond the NMPC's +-10 deg, with it it stays within."""
     sc = load_scenario("coman_passage_point_feet")
     pitch = {}
     for k in (0.0, 1.0):
-        r = run_coman(sc.model_copy(update={"duration": 1.8, "tracking": {**sc.tracking, "torso_feedback": k}}))
+        servo = {"controller": "servo", "weight_shift_duration": 0.0, "lift": 0.04, "torso_feedback": k}
+        r = run_coman(sc.model_copy(update={"duration": 1.8, "tracking": servo}))
         assert not r.summary["fell"]
         pitch[k] = float(np.degrees(np.abs(r.trajectory["angles"][:, 1]).max()))
     assert pitch[0.0] > 15.0 and pitch[1.0] < 10.0
+
+
+def _point_feet_stepping(duration, **tracking):
+    sc = load_scenario("coman_passage_point_feet")
+    gait = sc.gait.model_copy(update={"step_duration": 0.3, "step_length": 0.0, "terrain": ()})
+    return sc.model_copy(update={"duration": duration, "scene": "point_feet", "passages": (), "gait": gait,
+                                 "tracking": {**sc.tracking, **tracking}})
+
+
+def test_start_moving_puts_the_dcm_on_the_gait_offset():
+    """Point feet start in motion: measured DCM c + v / omega equals the gait's initial DCM (to 3 mm)."""
+    from nmpc.gait import periodic_initial_state
+
+    sim = ComanSimulation(_point_feet_stepping(1.0), record=False)
+    st = sim.measured_state()
+    b0, _ = periodic_initial_state(sim.gait, sim.omega, sim.support, sim.controller.config.model.com_height)
+    assert np.allclose(st.com[:2] + st.com_vel[:2] / sim.omega, b0[:2], atol=0.003)
+    assert np.linalg.norm(st.com_vel[:2]) > 0.1  # it really moves
+
+
+@pytest.mark.slow
+def test_wbc_point_feet_steps_and_its_forces_match_mujoco():
+    """The whole-body QP steps the point-foot robot in place; its contact force, from M, h and the
+    contact Jacobian, matches the force MuJoCo's contact solver applies (independent computation)."""
+    import mujoco
+
+    sim = ComanSimulation(_point_feet_stepping(6.0), record=False)
+    f6, errs = np.zeros(6), []
+    while sim.time < 6.0 - 1e-9 and not sim.fell:
+        sim.control_step()
+        if 0.4 < sim.phase < 0.8:  # mid-stance: one contact
+            d, g = sim.data, sim.wbc.sphere[sim.stance_side(sim.step_index)]
+            F = np.zeros(3)
+            for i in range(d.ncon):
+                c = d.contact[i]
+                if g in (c.geom1, c.geom2):
+                    mujoco.mj_contactForce(sim.model, d, i, f6)
+                    fw = c.frame.reshape(3, 3).T @ f6[:3]
+                    F += fw if c.geom2 == g else -fw
+            errs.append(sim.wbc.last_force - F)
+    assert not sim.fell and sim.wbc.failures == 0
+    rms = np.sqrt(np.mean(np.square(errs), axis=0)) / (sim.wbc.mass * 9.81)
+    assert len(errs) > 20 and rms[0] < 0.05 and rms[1] < 0.05 and rms[2] < 0.25
+
+
+def test_wbc_needs_point_feet_and_no_weight_shift():
+    from nmpc.exceptions import ConfigError
+
+    with pytest.raises(ConfigError, match="point feet"):
+        ComanSimulation(short(1.0).model_copy(update={"tracking": {"controller": "wbc",
+                                                                   "weight_shift_duration": 0.0}}))
+    with pytest.raises(ConfigError, match="weight_shift_duration"):
+        ComanSimulation(_point_feet_stepping(1.0, weight_shift_duration=0.5))

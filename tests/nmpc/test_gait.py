@@ -90,3 +90,16 @@ def test_gait_state_references():
     assert gs.time_remaining == pytest.approx(0.7)
     np.testing.assert_allclose(gs.foothold_refs[0], [0.30, 0.0725, 0.10])
     np.testing.assert_allclose(gs.foothold_refs[1], [0.45, -0.0725, 0.10])
+
+
+def test_terrain_by_position_sets_reference_heights():
+    """With ``terrain``, reference footholds take the ground height under their x, not their index."""
+    from nmpc.gait import gait_state
+
+    gait = GaitConfig(step_duration=0.4, step_length=0.1, step_width=0.145, terrain=((2.0, 0.02),),
+                      step_heights=(0.0, 0.5))  # step_heights ignored
+    gs = gait_state(gait, 0.0, np.array([1.85, 0.07, 0.0]), 3, 0.47)
+    assert np.allclose(gs.foothold_refs[:, 0], [1.95, 2.05, 2.15, 2.25])
+    assert np.allclose(gs.foothold_refs[:, 2], [0.0, 0.02, 0.02, 0.02])
+    with pytest.raises(Exception, match="increasing x_start"):
+        GaitConfig(terrain=((2.0, 0.02), (1.0, 0.0)))

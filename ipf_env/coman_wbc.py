@@ -1,0 +1,203 @@
+"""Torque-level whole-body control of COMAN (``tracking.controller: wbc``), for point feet.
+
+On a point contact the ankle cannot act on the ground and position servos fight the
+unactuated pendulum (README, *Point feet on the robot*). This controller instead solves, at
+every physics step, one QP over the joint accelerations ``qdd`` (all ``nv`` dofs) and the
+stance contact force ``f`` (3):
+
+    min  sum_i w_i |A_i [qdd; f] - b_i|^2 + reg |[qdd; f]|^2
+    s.t. M_base qdd + h_base = J_c,base^T f          (floating-base rows of M qdd + h = S^T tau + J_c^T f)
+         J_c qdd + Jdot_c qd = 0                      (the stance point does not accelerate)
+         |f_x|, |f_y| <= mu f_z,  f_z >= f_min        (friction pyramid, unilateral)
+         tau_min <= M_a qdd + h_a - J_c,a^T f <= tau_max   (actuator limits)
+
+with tasks: ``f = m (cdd_plan + PD + g)`` (the NMPC's CoM acceleration, i.e. the centroidal
+force), the torso's world roll/pitch following the plan's flywheel angles (yaw held at 0),
+the pelvis and both feet level, the swing ankle on the tracker's swing trajectory, the
+whole-body IK solution as a weak posture reference for legs and waist and a firm one for the
+arms (they swing up into a low ceiling otherwise). The joint torques
+``tau = M_a qdd + h_a - J_c,a^T f`` go to the actuators, turned into torque motors.
+A failed QP keeps the previous torques and is counted (``wbc_failures`` in the summary).
+"""
+
+from __future__ import annotations
+
+import math
+
+import mujoco
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field
+
+from .coman_ik import roll_pitch
+
+
+class WBCConfig(BaseModel):
+    """Gains (1/s^2, 1/s) and task weights of the whole-body QP."""
+
+    model_config = ConfigDict(frozen=True, extra="forbid")
+
+    kp_com: float = Field(100.0, ge=0.0)
+    kd_com: float = Field(20.0, ge=0.0)
+    kp_torso: float = Field(400.0, ge=0.0)
+    kd_torso: float = Field(40.0, ge=0.0)
+    kp_level: float = Field(400.0, ge=0.0, description="pelvis and feet orientation")
+    kd_level: float = Field(40.0, ge=0.0)
+    kp_swing: float = Field(2500.0, ge=0.0)
+    kd_swing: float = Field(100.0, ge=0.0)
+    kp_posture: float = Field(100.0, ge=0.0)
+    kd_posture: float = Field(20.0, ge=0.0)
+    w_force: float = Field(0.1, ge=0.0, description="weight of the centroidal force task, per N^2")
+    w_torso: float = Field(1.0, ge=0.0)
+    w_pelvis: float = Field(0.05, ge=0.0)
+    w_swing: float = Field(10.0, ge=0.0)
+    w_feet_level: float = Field(1.0, ge=0.0)
+    w_posture: float = Field(0.01, ge=0.0, description="legs and waist toward the IK solution")
+    w_arms: float = Field(0.3, ge=0.0, description="arms toward the home posture (they must not swing up)")
+    regularization: float = Field(1e-6, gt=0.0)
+    friction: float = Field(0.7, gt=0.0, le=2.0, description="friction pyramid coefficient")
+    min_normal_force: float = Field(5.0, ge=0.0, description="N")
+    solver: str = Field("daqp", description="qpsolvers backend")
+
+
+class WholeBodyQP:
+    """The QP above for one MuJoCo model; :meth:`torques` evaluates it on the current state."""
+
+    def __init__(self, model: mujoco.MjModel, index, config: WBCConfig) -> None:
+        self.m = model
+        self.ix = index
+        self.c = config
+        nv = model.nv
+        self.nv = nv
+        jnt = model.actuator_trnid[:, 0]
+        self.act_dof = np.array([model.jnt_dofadr[j] for j in jnt])
+        self.act_qpos = np.array([model.jnt_qposadr[j] for j in jnt])
+        self.tau_lim = model.actuator_forcerange.copy()
+        body_act = set(index.act_waist.tolist()) | set(index.act_leg["L"].tolist()) | set(index.act_leg["R"].tolist())
+        self.arm = np.array([i not in body_act for i in range(model.nu)])
+        self.mass = float(np.sum(model.body_mass))
+        self.gravity = float(-model.opt.gravity[2])
+        self.foot_body = {s: model.site_bodyid[index.ankle_site[s]] for s in ("L", "R")}
+        self.sphere = {s: index.foot_geoms[s][0] for s in ("L", "R")}
+        self.radius = {s: float(model.geom_size[self.sphere[s], 0]) for s in ("L", "R")}
+        self._M = np.zeros((nv, nv))
+        self._jp, self._jr = np.zeros((3, nv)), np.zeros((3, nv))
+        self._jpd, self._jrd = np.zeros((3, nv)), np.zeros((3, nv))
+        self._swing_prev: np.ndarray | None = None
+        self.failures = 0
+        self.last_force = np.zeros(3)
+
+    @staticmethod
+    def make_torque_motors(model: mujoco.MjModel) -> None:
+        """Turn the model's position servos into torque motors (ctrl = torque, within forcerange)."""
+        model.actuator_gainprm[:, 0] = 1.0
+        model.actuator_biasprm[:, :3] = 0.0
+        model.actuator_ctrlrange[:] = model.actuator_forcerange
+        model.actuator_ctrllimited[:] = 1
+
+    def _jac(self, d, point, body, rotational: bool = False):
+        mujoco.mj_jac(self.m, d, self._jp, self._jr, point, body)
+        mujoco.mj_jacDot(self.m, d, self._jpd, self._jrd, point, body)
+        if rotational:
+            return self._jr.copy(), self._jrd @ d.qvel
+        return self._jp.copy(), self._jpd @ d.qvel
+
+    def contact_point(self, d, side: str) -> np.ndarray:
+        return d.geom_xpos[self.sphere[side]] - np.array([0.0, 0.0, self.radius[side]])
+
+    def _level_task(self, d, body, point, kp, kd):
+        """Rows and target that bring ``body`` level (roll, pitch, yaw to 0)."""
+        J, dJ = self._jac(d, point, body, rotational=True)
+        R = d.xmat[body].reshape(3, 3)
+        r, p = roll_pitch(R)
+        yaw = math.atan2(R[1, 0], R[0, 0])
+        return J, -kp * np.array([r, p, yaw]) - kd * (J @ d.qvel) - dJ
+
+    def torques(self, d, stance: str, swing: str, ref_pos, ref_vel, ref_acc, swing_target, dt: float,
+                q_posture) -> np.ndarray | None:
+        """Joint torques (per actuator) for the current state ``d`` (after ``mj_forward``)."""
+        from qpsolvers import solve_qp
+
+        m, c, ix, nv = self.m, self.c, self.ix, self.nv
+        n = nv + 3
+        mujoco.mj_fullM(m, d, self._M)
+        M, h = self._M, d.qfrc_bias
+        Jc, dJc = self._jac(d, self.contact_point(d, stance), self.foot_body[stance])
+        P = c.regularization * np.eye(n)
+        qv = np.zeros(n)
+
+        def task(A_q, b, w, force=False):
+            nonlocal P, qv
+            A = np.zeros((A_q.shape[0], n))
+            if force:
+                A[:, nv:] = A_q
+            else:
+                A[:, :nv] = A_q
+            P += w * A.T @ A
+            qv -= w * A.T @ b
+
+        # centroidal force from the planned CoM acceleration (m cdd = f + m g)
+        mujoco.mj_subtreeVel(m, d)
+        com, com_vel = d.subtree_com[ix.root_body], d.subtree_linvel[ix.root_body]
+        cdd = ref_acc[:3] + c.kp_com * (ref_pos[:3] - com) + c.kd_com * (ref_vel[:3] - com_vel)
+        task(np.eye(3), self.mass * (cdd + np.array([0.0, 0.0, self.gravity])), c.w_force, force=True)
+        # torso world roll / pitch = the plan's flywheel angles, yaw held
+        torso = ix.torso_body
+        Jt, dJt = self._jac(d, d.xipos[torso], torso, rotational=True)
+        R = d.xmat[torso].reshape(3, 3)
+        roll, pitch = roll_pitch(R)
+        yaw = math.atan2(R[1, 0], R[0, 0])
+        w = Jt @ d.qvel
+        wd = np.array([ref_acc[3] + c.kp_torso * (ref_pos[3] - roll) + c.kd_torso * (ref_vel[3] - w[0]),
+                       ref_acc[4] + c.kp_torso * (ref_pos[4] - pitch) + c.kd_torso * (ref_vel[4] - w[1]),
+                       -c.kp_torso * yaw - c.kd_torso * w[2]])
+        task(Jt, wd - dJt, c.w_torso)
+        # pelvis and both feet level
+        root = ix.root_body
+        task(*self._level_task(d, root, d.xipos[root], c.kp_level, c.kd_level), c.w_pelvis)
+        for side in (stance, swing):
+            task(*self._level_task(d, self.foot_body[side], d.site_xpos[ix.ankle_site[side]], c.kp_level,
+                                   c.kd_level), c.w_feet_level)
+        # swing ankle on its trajectory (velocity reference by difference of the targets)
+        ankle = d.site_xpos[ix.ankle_site[swing]]
+        Js, dJs = self._jac(d, ankle, self.foot_body[swing])
+        target = np.asarray(swing_target, dtype=float)
+        prev = self._swing_prev if self._swing_prev is not None else target
+        v_ref = (target - prev) / dt
+        self._swing_prev = target.copy()
+        task(Js, c.kp_swing * (target - ankle) + c.kd_swing * (v_ref - Js @ d.qvel) - dJs, c.w_swing)
+        # weak posture reference: the whole-body IK solution
+        ad = self.act_dof
+        Sel = np.zeros((len(ad), nv))
+        Sel[np.arange(len(ad)), ad] = 1.0
+        b = c.kp_posture * (q_posture[self.act_qpos] - d.qpos[self.act_qpos]) - c.kd_posture * d.qvel[ad]
+        task(Sel[~self.arm], b[~self.arm], c.w_posture)
+        task(Sel[self.arm], b[self.arm], c.w_arms)
+        # floating-base dynamics and the stance contact
+        Aeq = np.zeros((9, n))
+        beq = np.zeros(9)
+        Aeq[:6, :nv] = M[:6]
+        Aeq[:6, nv:] = -Jc[:, :6].T
+        beq[:6] = -h[:6]
+        Aeq[6:, :nv] = Jc
+        beq[6:] = -dJc
+        mu = c.friction
+        Gf = np.zeros((5, n))
+        hf = np.zeros(5)
+        Gf[0, nv:] = (1.0, 0.0, -mu)
+        Gf[1, nv:] = (-1.0, 0.0, -mu)
+        Gf[2, nv:] = (0.0, 1.0, -mu)
+        Gf[3, nv:] = (0.0, -1.0, -mu)
+        Gf[4, nv:] = (0.0, 0.0, -1.0)
+        hf[4] = -c.min_normal_force
+        Ta = np.zeros((len(ad), n))
+        Ta[:, :nv] = M[ad]
+        Ta[:, nv:] = -Jc[:, ad].T
+        ta = h[ad]
+        G = np.vstack([Gf, Ta, -Ta])
+        hv = np.concatenate([hf, self.tau_lim[:, 1] - ta, ta - self.tau_lim[:, 0]])
+        x = solve_qp(P, qv, G, hv, Aeq, beq, solver=c.solver)
+        if x is None or not np.all(np.isfinite(x)):
+            self.failures += 1
+            return None
+        self.last_force = x[nv:].copy()
+        return Ta @ x + ta
