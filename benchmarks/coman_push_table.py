@@ -95,11 +95,12 @@ def t_interval(x: np.ndarray) -> tuple[float, float]:
 def hip_authority(nmpc: str = "ablation_ankle_hip", push_duration: float = 0.1) -> dict:
     """Upper bound of what the flywheel adds to a push the ankle alone survives.
 
-    With the CoP at the toe, the DCM excess ``e`` obeys ``e' = omega e - tau / (m h omega)``
-    (eq. 1 linearised). A flywheel that starts at rest and ends at rest within the pitch
-    limit ``theta_max`` contributes at most ``int e^{-omega t} tau dt / (m h omega) ~=
-    I theta_max / (m h)`` of DCM (first order in the manoeuvre time), i.e. a push of
-    ``F = m omega e / dt`` more, for a push of duration ``dt``.
+    With the CoP at the toe, the DCM excess ``e`` obeys ``e' = omega e + F / (m omega) -
+    tau / (m h omega)`` (eq. 1 linearised). Discounted to the push onset, a flywheel that
+    starts and ends at rest within the pitch limit ``theta_max`` is worth at most
+    ``int e^{-omega t} tau dt / (m h omega) <= I theta_max / (m h)`` of DCM, and a push of ``F``
+    over ``dt`` costs ``F (1 - e^{-omega dt}) / (m omega^2)``: the flywheel adds at most
+    ``F = m omega^2 e / (1 - e^{-omega dt})`` to the largest recovered push.
     """
     from nmpc.config import load_nmpc_config
 
@@ -107,7 +108,9 @@ def hip_authority(nmpc: str = "ablation_ankle_hip", push_duration: float = 0.1) 
     m, h, I = cfg.model.mass, cfg.model.com_height, cfg.model.inertia_y
     theta = max(abs(cfg.limits.pitch.low), abs(cfg.limits.pitch.high))
     e = I * theta / (m * h)
-    return {"inertia_y": I, "pitch_max_rad": theta, "dcm_m": e, "force_N": m * cfg.model.omega * e / push_duration}
+    w = cfg.model.omega
+    return {"inertia_y": I, "pitch_max_rad": theta, "dcm_m": e,
+            "force_N": m * w * w * e / (1.0 - math.exp(-w * push_duration))}
 
 
 def parse_onsets(text: str) -> list[float]:

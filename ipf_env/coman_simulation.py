@@ -166,7 +166,7 @@ class ComanSimulation:
         self.tick = -self.shift_ticks
         if self.wbc is not None:
             self.wbc.failures = 0
-            self.wbc._swing_prev = None
+            self.wbc._swing_side = None
         self._weight_shift(self.shift_ticks)
         if self.tracking.start_moving:
             self._start_moving()
@@ -276,7 +276,8 @@ class ComanSimulation:
         pos, vel, acc = plan.sample(self.time - plan.time)
         stance = self.stance_side(self.step_index)
         swing = OTHER[stance]
-        tau = self.wbc.torques(d, stance, swing, pos, vel, acc, self.ankle_target[swing], self.h, self.tracker.q_target)
+        tau = self.wbc.torques(d, stance, swing, pos, vel, acc, self.ankle_target[swing], self.ik_ticks * self.h,
+                               self.tracker.q_target)
         if tau is not None:
             np.clip(tau, m.actuator_ctrlrange[:, 0], m.actuator_ctrlrange[:, 1], out=d.ctrl)
 

@@ -28,6 +28,8 @@ import mujoco
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
+from nmpc.exceptions import ConfigError
+
 from .coman_ik import roll_pitch
 
 
@@ -48,7 +50,7 @@ class WBCConfig(BaseModel):
     kd_posture: float = Field(20.0, ge=0.0)
     w_force: float = Field(0.1, ge=0.0, description="weight of the centroidal force task, per N^2")
     w_torso: float = Field(1.0, ge=0.0)
-    w_pelvis: float = Field(0.05, ge=0.0)
+    w_pelvis: float = Field(0.3, ge=0.0)
     w_swing: float = Field(10.0, ge=0.0)
     w_feet_level: float = Field(1.0, ge=0.0)
     w_posture: float = Field(0.01, ge=0.0, description="legs and waist toward the IK solution")
@@ -74,15 +76,22 @@ class WholeBodyQP:
         self.tau_lim = model.actuator_forcerange.copy()
         body_act = set(index.act_waist.tolist()) | set(index.act_leg["L"].tolist()) | set(index.act_leg["R"].tolist())
         self.arm = np.array([i not in body_act for i in range(model.nu)])
-        self.mass = float(np.sum(model.body_mass))
+        self.mass = float(model.body_subtreemass[index.root_body])
         self.gravity = float(-model.opt.gravity[2])
         self.foot_body = {s: model.site_bodyid[index.ankle_site[s]] for s in ("L", "R")}
-        self.sphere = {s: index.foot_geoms[s][0] for s in ("L", "R")}
+        spheres = {s: [g for g in index.foot_geoms[s] if model.geom_type[g] == mujoco.mjtGeom.mjGEOM_SPHERE]
+                   for s in ("L", "R")}
+        if not all(len(v) == 1 for v in spheres.values()):
+            raise ConfigError("tracking.controller = 'wbc' needs point feet: one sphere geom per foot "
+                              f"(scene has {[len(v) for v in spheres.values()]})")
+        self.sphere = {s: v[0] for s, v in spheres.items()}
         self.radius = {s: float(model.geom_size[self.sphere[s], 0]) for s in ("L", "R")}
         self._M = np.zeros((nv, nv))
         self._jp, self._jr = np.zeros((3, nv)), np.zeros((3, nv))
         self._jpd, self._jrd = np.zeros((3, nv)), np.zeros((3, nv))
-        self._swing_prev: np.ndarray | None = None
+        self._swing_side: str | None = None
+        self._swing_prev = np.zeros(3)
+        self._swing_vel = np.zeros(3)
         self.failures = 0
         self.last_force = np.zeros(3)
 
@@ -120,7 +129,8 @@ class WholeBodyQP:
         m, c, ix, nv = self.m, self.c, self.ix, self.nv
         n = nv + 3
         mujoco.mj_fullM(m, d, self._M)
-        M, h = self._M, d.qfrc_bias
+        # M qdd + qfrc_bias = qfrc_actuator + qfrc_passive + J_c^T f (joint damping is passive)
+        M, h = self._M, d.qfrc_bias - d.qfrc_passive
         Jc, dJc = self._jac(d, self.contact_point(d, stance), self.foot_body[stance])
         P = c.regularization * np.eye(n)
         qv = np.zeros(n)
@@ -157,14 +167,17 @@ class WholeBodyQP:
         for side in (stance, swing):
             task(*self._level_task(d, self.foot_body[side], d.site_xpos[ix.ankle_site[side]], c.kp_level,
                                    c.kd_level), c.w_feet_level)
-        # swing ankle on its trajectory (velocity reference by difference of the targets)
+        # swing ankle on its trajectory; its target moves once per IK period ``dt``: the velocity
+        # reference is that move over dt, held until the next one (reset when the swing side changes)
         ankle = d.site_xpos[ix.ankle_site[swing]]
         Js, dJs = self._jac(d, ankle, self.foot_body[swing])
         target = np.asarray(swing_target, dtype=float)
-        prev = self._swing_prev if self._swing_prev is not None else target
-        v_ref = (target - prev) / dt
-        self._swing_prev = target.copy()
-        task(Js, c.kp_swing * (target - ankle) + c.kd_swing * (v_ref - Js @ d.qvel) - dJs, c.w_swing)
+        if self._swing_side != swing:
+            self._swing_side, self._swing_prev, self._swing_vel = swing, target.copy(), np.zeros(3)
+        elif np.any(target != self._swing_prev):
+            self._swing_vel = (target - self._swing_prev) / dt
+            self._swing_prev = target.copy()
+        task(Js, c.kp_swing * (target - ankle) + c.kd_swing * (self._swing_vel - Js @ d.qvel) - dJs, c.w_swing)
         # weak posture reference: the whole-body IK solution
         ad = self.act_dof
         Sel = np.zeros((len(ad), nv))

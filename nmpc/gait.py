@@ -33,7 +33,8 @@ class GaitConfig(BaseModel):
     )
     terrain: tuple[tuple[float, float], ...] = Field(
         (), description="(x_start, height) pairs: from x_start on the ground is at height, m; when given, reference "
-                        "footholds take the height under their x and step_heights is ignored")
+                        "footholds take the height under their (reference) x and step_heights is ignored; near an "
+                        "edge a planned foothold that moves across it keeps the reference's height")
     first_stance: Literal["left", "right"] = Field("left", description="side of the initial stance foot")
     com_height_offsets: tuple[tuple[float, float, float], ...] = Field(
         (), description="(start_x, end_x, dh) windows in which h_c_ref is changed by dh (m)"

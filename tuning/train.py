@@ -15,7 +15,6 @@ The final policy is ``RUN/policy.zip``.
 from __future__ import annotations
 
 import argparse
-import io
 import os
 import re
 import sys
@@ -47,13 +46,11 @@ def seeded_eval_callback(eval_env, seed: int, **kwargs):
 
 
 def _atomic_write(path: Path, write) -> None:
-    """Write through ``write(buffer)`` into memory, then into ``path`` by an atomic rename, so that a
-    process killed mid-save leaves either the old file or the whole new one, never a torn one."""
-    buf = io.BytesIO()
-    write(buf)
+    """Write through ``write(file)`` into a ``.part`` file, then into ``path`` by an atomic rename, so
+    that a process killed mid-save leaves either the old file or the whole new one, never a torn one."""
     part = path.with_name(f".{path.name}.part")
     with open(part, "wb") as f:
-        f.write(buf.getvalue())
+        write(f)
         f.flush()
         os.fsync(f.fileno())
     os.replace(part, path)
@@ -82,22 +79,31 @@ def _readable(path: Path) -> bool:
     try:
         with zipfile.ZipFile(path) as z:
             return "data" in z.namelist() and z.testzip() is None
-    except (zipfile.BadZipFile, OSError):
+    except Exception:  # BadZipFile, OSError, EOFError, zlib.error, ...: a torn file
         return False
 
 
-def latest_checkpoint(run_dir: Path) -> Path | None:
+def replay_buffer_path(checkpoint: Path) -> Path:
+    return checkpoint.with_name(checkpoint.name.replace("rl_model_", "rl_model_replay_buffer_").replace(".zip", ".pkl"))
+
+
+def latest_checkpoint(run_dir: Path, need_replay_buffer: bool = False) -> Path | None:
     """The newest complete checkpoint of the run; unreadable ones (a run killed mid-save by an older
-    version, a full disk) are reported and skipped."""
+    version, a full disk), or, with ``need_replay_buffer`` (SAC), ones whose replay buffer is missing
+    or empty, are reported and skipped."""
     found = []
     for p in (run_dir / "checkpoints").glob("rl_model_*_steps.zip"):
         m = CHECKPOINT.search(p.name)
         if m:
             found.append((int(m.group(1)), p))
     for _, p in sorted(found, reverse=True):
-        if p.stat().st_size > 0 and _readable(p):
+        buffer = replay_buffer_path(p)
+        if need_replay_buffer and not (buffer.exists() and buffer.stat().st_size > 0):
+            print(f"warning: skipping checkpoint {p} (no replay buffer {buffer.name})", file=sys.stderr)
+        elif p.stat().st_size > 0 and _readable(p):
             return p
-        print(f"warning: skipping unreadable checkpoint {p}", file=sys.stderr)
+        else:
+            print(f"warning: skipping unreadable checkpoint {p}", file=sys.stderr)
     return None
 
 
@@ -157,7 +163,7 @@ def train(cfg: TrainConfig, run_dir: Path, resume: bool = False, progress: bool 
     run_dir.mkdir(parents=True, exist_ok=True)
     if not resume and list((run_dir / "checkpoints").glob("rl_model_*_steps.zip")):
         raise ConfigError(f"{run_dir} already holds checkpoints; pass --resume {run_dir} to continue it")
-    checkpoint = latest_checkpoint(run_dir) if resume else None
+    checkpoint = latest_checkpoint(run_dir, need_replay_buffer=cfg.algorithm == "sac") if resume else None
     (run_dir / "config.yaml").write_text(yaml.safe_dump(cfg.model_dump(mode="json"), sort_keys=False))
     (run_dir / "algorithm.txt").write_text(cfg.algorithm + "\n")
     offset = resolve_offset(cfg)
@@ -170,9 +176,8 @@ def train(cfg: TrainConfig, run_dir: Path, resume: bool = False, progress: bool 
         if resume and checkpoint is not None:
             model = _algo(cfg).load(str(checkpoint), env=venv, device="cpu",
                                     tensorboard_log=str(run_dir / "tb"))
-            buffer = checkpoint.with_name(checkpoint.name.replace("rl_model_", "rl_model_replay_buffer_").replace(".zip", ".pkl"))
-            if cfg.algorithm == "sac" and buffer.exists():
-                model.load_replay_buffer(str(buffer))
+            if cfg.algorithm == "sac":
+                model.load_replay_buffer(str(replay_buffer_path(checkpoint)))
             print(f"resuming {run_dir} from {checkpoint.name} ({model.num_timesteps} steps)")
         else:
             model = make_model(cfg, venv, run_dir)

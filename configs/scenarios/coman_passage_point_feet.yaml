@@ -2,16 +2,16 @@
 # h_c_ref lowered by 4 cm, then climbs a 2 cm stair at x = 2.0 m (terrain by position: the
 # robot's steps are not all 0.1 m). On the robot's point contacts the soft CoP of Table II
 # asks for CoPs a point cannot produce (see README), so the hard-CoP variant runs here (DAQP
-# solves it), T = 0.4 s. Two point contacts cannot stand still: the gait starts at once, with
+# solves it), T = 0.3 s (0.4 s falls sooner). Two point contacts cannot stand still: the gait starts at once, with
 # the CoM velocity that puts the DCM on the gait's initial offset (start_moving). Position
 # servos fight the unactuated pendulum on a point: the torque-level whole-body QP tracks the
-# plan (controller: wbc). STILL FALLS (11 s, after the stair): see the README.
+# plan (controller: wbc). STILL FALLS (3.7 s, 1.1 m in): see the README.
 nmpc: point_feet
 nmpc_overrides: {cop: {soft: false}}
 plant: coman
 scene: passage
 duration: 14.0
-gait: {step_duration: 0.4, step_length: 0.1, step_width: 0.145, terrain: [[2.0, 0.02]]}
+gait: {step_duration: 0.3, step_length: 0.1, step_width: 0.145, terrain: [[2.0, 0.02]]}
 passages: [{start_x: 0.1, end_x: 1.8, ceiling_z: 0.91, com_height_offset: -0.04}]
 replan_period: 0.05
 tracking: {weight_shift_duration: 0.0, lift: 0.04, controller: wbc, start_moving: true, swing_land_fraction: 0.85}

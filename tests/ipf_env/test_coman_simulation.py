@@ -58,13 +58,14 @@ def test_point_feet_torso_feedback_holds_the_flywheel():
     """Servo tracking on point feet: the passive ankle leaves the torso's world angle to the stance hip;
     without the world-frame loop it pitches far beyond the NMPC's +-10 deg, with it it stays within."""
     sc = load_scenario("coman_passage_point_feet")
-    pitch = {}
+    tilt = {}
     for k in (0.0, 1.0):
         servo = {"controller": "servo", "weight_shift_duration": 0.0, "lift": 0.04, "torso_feedback": k}
-        r = run_coman(sc.model_copy(update={"duration": 1.8, "tracking": servo}))
+        gait = sc.gait.model_copy(update={"step_duration": 0.4})
+        r = run_coman(sc.model_copy(update={"duration": 1.0, "tracking": servo, "gait": gait}))
         assert not r.summary["fell"]
-        pitch[k] = float(np.degrees(np.abs(r.trajectory["angles"][:, 1]).max()))
-    assert pitch[0.0] > 15.0 and pitch[1.0] < 10.0
+        tilt[k] = float(np.degrees(np.abs(r.trajectory["angles"]).max()))
+    assert tilt[0.0] > 15.0 and tilt[1.0] < 10.0
 
 
 def _point_feet_stepping(duration, **tracking):

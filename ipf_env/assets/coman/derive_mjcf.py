@@ -334,6 +334,10 @@ def finish_model(fused_xml: str, feet: str) -> ET.Element:
                 raise ValueError(f"unexpected geom {n!r}")
         for j in body.findall("joint"):
             if j.get("type") == "free":
+                # the floating base: no damping, no armature (the "coman" joint defaults would give it
+                # 3 N s/m and 3 N m s/rad of damping against the world: an invisible support)
+                j.set("damping", "0")
+                j.set("armature", "0")
                 continue
             j.set("armature", fmt(ARMATURE))
             j.set("limited", "true")

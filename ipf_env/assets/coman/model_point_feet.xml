@@ -26,7 +26,7 @@
   <worldbody>
     <body name="Waist" childclass="coman">
       <inertial pos="-0.026643 -0.0006165 0.0525846" quat="0.639826 -0.166869 -0.151405 0.734748" mass="1.81087" diaginertia="0.0062708 0.00592362 0.00164891" />
-      <joint name="root" type="free" />
+      <joint name="root" type="free" damping="0" armature="0" />
       <geom name="Waist_visual" size="0.0716302 0.0550327" pos="-0.0333168 1.75687e-05 0.0599415" quat="0 0.974208 0.000684567 0.225649" type="capsule" material="dark_grey" class="visual" />
       <geom name="Waist_collision" size="0.0716302 0.0550327" pos="-0.0333168 1.75687e-05 0.0599415" quat="0 0.974208 0.000684567 0.225649" type="capsule" class="collision" />
       <site name="pelvis" />
