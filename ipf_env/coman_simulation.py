@@ -276,8 +276,17 @@ class ComanSimulation:
         pos, vel, acc = plan.sample(self.time - plan.time)
         stance = self.stance_side(self.step_index)
         swing = OTHER[stance]
+        touching = None
+        if self.wbc.c.contacts == "measured":
+            # the swing foot counts as a contact before it lifts and once it should have landed, not
+            # when it scuffs the ground on its way
+            tc = self.tracking
+            ph = self.phase
+            landing = tc.hold_fraction + (1.0 - tc.hold_fraction) * tc.swing_land_fraction
+            touching = tuple(s for s in ("L", "R") if self._in_contact(s)
+                             and (s == stance or ph < tc.hold_fraction or ph >= landing))
         tau = self.wbc.torques(d, stance, swing, pos, vel, acc, self.ankle_target[swing], self.ik_ticks * self.h,
-                               self.tracker.q_target)
+                               self.tracker.q_target, touching)
         if tau is not None:
             np.clip(tau, m.actuator_ctrlrange[:, 0], m.actuator_ctrlrange[:, 1], out=d.ctrl)
 

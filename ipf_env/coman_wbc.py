@@ -23,6 +23,7 @@ A failed QP keeps the previous torques and is counted (``wbc_failures`` in the s
 from __future__ import annotations
 
 import math
+from typing import Literal
 
 import mujoco
 import numpy as np
@@ -59,6 +60,9 @@ class WBCConfig(BaseModel):
     friction: float = Field(0.7, gt=0.0, le=2.0, description="friction pyramid coefficient")
     min_normal_force: float = Field(5.0, ge=0.0, description="N")
     solver: str = Field("daqp", description="qpsolvers backend")
+    contacts: Literal["stance", "measured"] = Field(
+        "measured", description="stance: the scheduled stance foot is the one contact; measured: the feet that "
+                              "touch the ground now (double support, early or late touchdowns, flight)")
 
 
 class WholeBodyQP:
@@ -122,16 +126,25 @@ class WholeBodyQP:
         return J, -kp * np.array([r, p, yaw]) - kd * (J @ d.qvel) - dJ
 
     def torques(self, d, stance: str, swing: str, ref_pos, ref_vel, ref_acc, swing_target, dt: float,
-                q_posture) -> np.ndarray | None:
-        """Joint torques (per actuator) for the current state ``d`` (after ``mj_forward``)."""
+                q_posture, touching: tuple[str, ...] | None = None) -> np.ndarray | None:
+        """Joint torques (per actuator) for the current state ``d`` (after ``mj_forward``).
+
+        ``touching``: the feet in contact now (used with ``contacts: measured``)."""
         from qpsolvers import solve_qp
 
         m, c, ix, nv = self.m, self.c, self.ix, self.nv
-        n = nv + 3
+        if c.contacts == "measured" and touching is not None:
+            feet = [s for s in (stance, swing) if s in touching]
+        else:
+            feet = [stance]
+        k = len(feet)
+        n = nv + 3 * k
         mujoco.mj_fullM(m, d, self._M)
         # M qdd + qfrc_bias = qfrc_actuator + qfrc_passive + J_c^T f (joint damping is passive)
         M, h = self._M, d.qfrc_bias - d.qfrc_passive
-        Jc, dJc = self._jac(d, self.contact_point(d, stance), self.foot_body[stance])
+        Jcs = [self._jac(d, self.contact_point(d, s), self.foot_body[s]) for s in feet]
+        Jc = np.vstack([J for J, _ in Jcs]) if k else np.zeros((0, nv))
+        dJc = np.concatenate([dj for _, dj in Jcs]) if k else np.zeros(0)
         P = c.regularization * np.eye(n)
         qv = np.zeros(n)
 
@@ -149,7 +162,9 @@ class WholeBodyQP:
         mujoco.mj_subtreeVel(m, d)
         com, com_vel = d.subtree_com[ix.root_body], d.subtree_linvel[ix.root_body]
         cdd = ref_acc[:3] + c.kp_com * (ref_pos[:3] - com) + c.kd_com * (ref_vel[:3] - com_vel)
-        task(np.eye(3), self.mass * (cdd + np.array([0.0, 0.0, self.gravity])), c.w_force, force=True)
+        if k:  # the sum of the contact forces
+            task(np.hstack([np.eye(3)] * k), self.mass * (cdd + np.array([0.0, 0.0, self.gravity])), c.w_force,
+                 force=True)
         # torso world roll / pitch = the plan's flywheel angles, yaw held
         torso = ix.torso_body
         Jt, dJt = self._jac(d, d.xipos[torso], torso, rotational=True)
@@ -177,7 +192,9 @@ class WholeBodyQP:
         elif np.any(target != self._swing_prev):
             self._swing_vel = (target - self._swing_prev) / dt
             self._swing_prev = target.copy()
-        task(Js, c.kp_swing * (target - ankle) + c.kd_swing * (self._swing_vel - Js @ d.qvel) - dJs, c.w_swing)
+        if swing not in feet:
+            task(Js, c.kp_swing * (target - ankle) + c.kd_swing * (self._swing_vel - Js @ d.qvel) - dJs,
+                 c.w_swing)
         # weak posture reference: the whole-body IK solution
         ad = self.act_dof
         Sel = np.zeros((len(ad), nv))
@@ -185,23 +202,25 @@ class WholeBodyQP:
         b = c.kp_posture * (q_posture[self.act_qpos] - d.qpos[self.act_qpos]) - c.kd_posture * d.qvel[ad]
         task(Sel[~self.arm], b[~self.arm], c.w_posture)
         task(Sel[self.arm], b[self.arm], c.w_arms)
-        # floating-base dynamics and the stance contact
-        Aeq = np.zeros((9, n))
-        beq = np.zeros(9)
+        # floating-base dynamics and the contacts
+        Aeq = np.zeros((6 + 3 * k, n))
+        beq = np.zeros(6 + 3 * k)
         Aeq[:6, :nv] = M[:6]
         Aeq[:6, nv:] = -Jc[:, :6].T
         beq[:6] = -h[:6]
         Aeq[6:, :nv] = Jc
         beq[6:] = -dJc
         mu = c.friction
-        Gf = np.zeros((5, n))
-        hf = np.zeros(5)
-        Gf[0, nv:] = (1.0, 0.0, -mu)
-        Gf[1, nv:] = (-1.0, 0.0, -mu)
-        Gf[2, nv:] = (0.0, 1.0, -mu)
-        Gf[3, nv:] = (0.0, -1.0, -mu)
-        Gf[4, nv:] = (0.0, 0.0, -1.0)
-        hf[4] = -c.min_normal_force
+        Gf = np.zeros((5 * k, n))
+        hf = np.zeros(5 * k)
+        for i, side in enumerate(feet):
+            r, col = 5 * i, nv + 3 * i
+            Gf[r, col:col + 3] = (1.0, 0.0, -mu)
+            Gf[r + 1, col:col + 3] = (-1.0, 0.0, -mu)
+            Gf[r + 2, col:col + 3] = (0.0, 1.0, -mu)
+            Gf[r + 3, col:col + 3] = (0.0, -1.0, -mu)
+            Gf[r + 4, col:col + 3] = (0.0, 0.0, -1.0)
+            hf[r + 4] = -(c.min_normal_force if side == stance else 0.0)
         Ta = np.zeros((len(ad), n))
         Ta[:, :nv] = M[ad]
         Ta[:, nv:] = -Jc[:, ad].T
@@ -212,5 +231,5 @@ class WholeBodyQP:
         if x is None or not np.all(np.isfinite(x)):
             self.failures += 1
             return None
-        self.last_force = x[nv:].copy()
+        self.last_force = x[nv:nv + 3].copy() if feet and feet[0] == stance else np.zeros(3)  # the stance foot's
         return Ta @ x + ta
