@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import time as _time
 
 import numpy as np
@@ -122,6 +124,16 @@ class NMPC:
             state = self._clip_angles(state, gs.side)
         structure, builder = self._structure(gs)
         X0, footholds, landing = self._warm_start(gs, t)
+        if self.gait.terrain and footholds is not None:
+            # terrain by position: the height under the foothold as last planned (not under its
+            # reference), so that a foothold moved across an edge is planned at the right height
+            refs = gs.foothold_refs.copy()
+            refs[: self.n_f, 2] = [self.gait.height_at(float(x)) for x in footholds[:, 0]]
+            gs = dataclasses.replace(gs, foothold_refs=refs)
+            footholds[:, 2] = refs[: self.n_f, 2]
+            X0[self.layout.foothold(2)] = refs[: self.n_f, 2]
+            if landing is not None:
+                landing[2] = refs[0, 2]
         problem = build_problem(self.config, self.gait, structure, self.H, self.pred, state, gs,
                                 footholds, landing, self.replan_period)
         sqp = self.config.sqp

@@ -5,7 +5,7 @@
 # solves it), T = 0.3 s (0.4 s falls sooner). Two point contacts cannot stand still: the gait starts at once, with
 # the CoM velocity that puts the DCM on the gait's initial offset (start_moving). Position
 # servos fight the unactuated pendulum on a point: the torque-level whole-body QP tracks the
-# plan (controller: wbc). STILL FALLS, at the stair (7.1 s): see the README.
+# plan (controller: wbc). Climbs the stair at 7.1 s, STILL FALLS at 10.5 s: see the README.
 nmpc: point_feet
 nmpc_overrides: {cop: {soft: false}}
 plant: coman

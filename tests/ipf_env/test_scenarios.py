@@ -96,3 +96,14 @@ def test_bad_scenarios_name_the_field(data, fragment):
     with pytest.raises(ConfigError, match=fragment):
         sc = parse_scenario(data, "test")
         sc.nmpc_config()
+
+
+def test_passage_terrain_by_position_on_the_ipf():
+    """The point-foot passage on the IPF plant: no fall; footholds beyond the stair edge (x >= 2.0 m)
+    are planned and landed at its 2 cm height, those before it at 0 (terrain by position)."""
+    sc = load_scenario("coman_passage_point_feet").model_copy(update={"plant": "ipf"})
+    r = run_ipf(sc)
+    assert not r.summary["fell"]
+    landed = np.array([st["landing"] for st in r.steps])
+    assert np.any(landed[:, 0] >= 2.05)
+    assert np.allclose(landed[landed[:, 0] >= 2.0, 2], 0.02) and np.allclose(landed[landed[:, 0] < 2.0, 2], 0.0)
