@@ -5,7 +5,8 @@
 # solves it), T = 0.3 s (0.4 s falls sooner). Two point contacts cannot stand still: the gait starts at once, with
 # the CoM velocity that puts the DCM on the gait's initial offset (start_moving). Position
 # servos fight the unactuated pendulum on a point: the torque-level whole-body QP tracks the
-# plan (controller: wbc). Climbs the stair at 7.1 s, STILL FALLS at 10.5 s: see the README.
+# plan (controller: wbc). Passes the passage and the stair, STILL FALLS on the upper level
+# (12.5 s): see the README.
 nmpc: point_feet
 nmpc_overrides: {cop: {soft: false}}
 plant: coman
@@ -14,4 +15,4 @@ duration: 14.0
 gait: {step_duration: 0.3, step_length: 0.1, step_width: 0.145, terrain: [[2.0, 0.02]]}
 passages: [{start_x: 0.1, end_x: 1.8, ceiling_z: 0.91, com_height_offset: -0.04}]
 replan_period: 0.05
-tracking: {weight_shift_duration: 0.0, lift: 0.04, controller: wbc, start_moving: true, swing_land_fraction: 0.85}
+tracking: {weight_shift_duration: 0.0, lift: 0.04, controller: wbc, start_moving: true, swing_land_fraction: 0.9}
