@@ -165,8 +165,7 @@ class ComanSimulation:
         self.ceiling_touches = 0  # control ticks (IK periods) with the robot touching the ceiling
         self.tick = -self.shift_ticks
         if self.wbc is not None:
-            self.wbc.failures = 0
-            self.wbc._swing_side = None
+            self.wbc.reset()
         self._weight_shift(self.shift_ticks)
         if self.tracking.start_moving:
             self._start_moving()
@@ -293,17 +292,18 @@ class ComanSimulation:
     def _integrate(self, q_prev: np.ndarray, q_next: np.ndarray, n: int, force: np.ndarray) -> None:
         """``n`` physics steps with the servo set points ramped linearly to ``q_next``."""
         m, d = self.model, self.data
-        ctrl_next = d.ctrl.copy()
-        qvel_ref = (q_next - q_prev) / (n * self.h) if self.tracking.velocity_lead else None
-        self.tracker.ctrl_from_qpos(q_next, ctrl_next, self.tracker.tau_ff, qvel_ref)
-        np.clip(ctrl_next, m.actuator_ctrlrange[:, 0], m.actuator_ctrlrange[:, 1], out=ctrl_next)
-        delta = (ctrl_next - d.ctrl) / n
+        wbc = self.wbc is not None and self.plan is not None  # torques from the QP, not servo set points
+        if not wbc:
+            ctrl_next = d.ctrl.copy()
+            qvel_ref = (q_next - q_prev) / (n * self.h) if self.tracking.velocity_lead else None
+            self.tracker.ctrl_from_qpos(q_next, ctrl_next, self.tracker.tau_ff, qvel_ref)
+            np.clip(ctrl_next, m.actuator_ctrlrange[:, 0], m.actuator_ctrlrange[:, 1], out=ctrl_next)
+            delta = (ctrl_next - d.ctrl) / n
         root = self.ix.root_body
         pushed = bool(np.any(force))
         if pushed:
             d.xfrc_applied[root, :3] = force
         record = self.recording and self.plan is not None
-        wbc = self.wbc is not None and self.plan is not None
         for _ in range(n):
             if wbc:
                 self._wbc_step()

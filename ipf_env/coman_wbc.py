@@ -28,6 +28,7 @@ from typing import Literal
 import mujoco
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
+from qpsolvers import solve_qp
 
 from nmpc.exceptions import ConfigError
 
@@ -80,6 +81,9 @@ class WholeBodyQP:
         self.tau_lim = model.actuator_forcerange.copy()
         body_act = set(index.act_waist.tolist()) | set(index.act_leg["L"].tolist()) | set(index.act_leg["R"].tolist())
         self.arm = np.array([i not in body_act for i in range(model.nu)])
+        select = np.zeros((model.nu, nv))  # one row per actuated dof
+        select[np.arange(model.nu), self.act_dof] = 1.0
+        self._select_body, self._select_arms = select[~self.arm], select[self.arm]
         self.mass = float(model.body_subtreemass[index.root_body])
         self.gravity = float(-model.opt.gravity[2])
         self.foot_body = {s: model.site_bodyid[index.ankle_site[s]] for s in ("L", "R")}
@@ -99,6 +103,11 @@ class WholeBodyQP:
         self.failures = 0
         self.last_force = np.zeros(3)
 
+    def reset(self) -> None:
+        """Forget the swing reference and the failure count (a new episode)."""
+        self.failures = 0
+        self._swing_side = None
+
     @staticmethod
     def make_torque_motors(model: mujoco.MjModel) -> None:
         """Turn the model's position servos into torque motors (ctrl = torque, within forcerange)."""
@@ -117,20 +126,22 @@ class WholeBodyQP:
     def contact_point(self, d, side: str) -> np.ndarray:
         return d.geom_xpos[self.sphere[side]] - np.array([0.0, 0.0, self.radius[side]])
 
+    @staticmethod
+    def _rpy(d, body) -> np.ndarray:
+        """World roll, pitch, yaw (ZYX) of ``body``."""
+        R = d.xmat[body].reshape(3, 3)
+        return np.array([*roll_pitch(R), math.atan2(R[1, 0], R[0, 0])])
+
     def _level_task(self, d, body, point, kp, kd):
         """Rows and target that bring ``body`` level (roll, pitch, yaw to 0)."""
         J, dJ = self._jac(d, point, body, rotational=True)
-        R = d.xmat[body].reshape(3, 3)
-        r, p = roll_pitch(R)
-        yaw = math.atan2(R[1, 0], R[0, 0])
-        return J, -kp * np.array([r, p, yaw]) - kd * (J @ d.qvel) - dJ
+        return J, -kp * self._rpy(d, body) - kd * (J @ d.qvel) - dJ
 
     def torques(self, d, stance: str, swing: str, ref_pos, ref_vel, ref_acc, swing_target, dt: float,
                 q_posture, touching: tuple[str, ...] | None = None) -> np.ndarray | None:
         """Joint torques (per actuator) for the current state ``d`` (after ``mj_forward``).
 
         ``touching``: the feet in contact now (used with ``contacts: measured``)."""
-        from qpsolvers import solve_qp
 
         m, c, ix, nv = self.m, self.c, self.ix, self.nv
         if c.contacts == "measured" and touching is not None:
@@ -168,9 +179,7 @@ class WholeBodyQP:
         # torso world roll / pitch = the plan's flywheel angles, yaw held
         torso = ix.torso_body
         Jt, dJt = self._jac(d, d.xipos[torso], torso, rotational=True)
-        R = d.xmat[torso].reshape(3, 3)
-        roll, pitch = roll_pitch(R)
-        yaw = math.atan2(R[1, 0], R[0, 0])
+        roll, pitch, yaw = self._rpy(d, torso)
         w = Jt @ d.qvel
         wd = np.array([ref_acc[3] + c.kp_torso * (ref_pos[3] - roll) + c.kd_torso * (ref_vel[3] - w[0]),
                        ref_acc[4] + c.kp_torso * (ref_pos[4] - pitch) + c.kd_torso * (ref_vel[4] - w[1]),
@@ -197,11 +206,9 @@ class WholeBodyQP:
                  c.w_swing)
         # weak posture reference: the whole-body IK solution
         ad = self.act_dof
-        Sel = np.zeros((len(ad), nv))
-        Sel[np.arange(len(ad)), ad] = 1.0
         b = c.kp_posture * (q_posture[self.act_qpos] - d.qpos[self.act_qpos]) - c.kd_posture * d.qvel[ad]
-        task(Sel[~self.arm], b[~self.arm], c.w_posture)
-        task(Sel[self.arm], b[self.arm], c.w_arms)
+        task(self._select_body, b[~self.arm], c.w_posture)
+        task(self._select_arms, b[self.arm], c.w_arms)
         # floating-base dynamics and the contacts
         Aeq = np.zeros((6 + 3 * k, n))
         beq = np.zeros(6 + 3 * k)
