@@ -158,6 +158,12 @@ class LimitsConfig(_Frozen):
     vertical_acc_margin: float = Field(
         1.0, gt=0.0, description="cdd_z >= -g + margin keeps the leg force positive, m/s^2"
     )
+    dcm_margin_x: float = Field(
+        0.0, ge=0.0, description="sagittal DCM-offset bounds (eq. 11) shrunk by this on both sides, m")
+    dcm_margin_y: float = Field(
+        0.0, ge=0.0, description="lateral DCM-offset bounds shrunk by this on both sides, m: keeps the final DCM "
+                                 "away from the edges of the infinity-step viable set, where any error needs the "
+                                 "widest (or narrowest) steps from then on")
 
 
 class SQPConfig(_Frozen):

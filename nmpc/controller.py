@@ -10,7 +10,7 @@ import numpy as np
 
 from .config import NMPCConfig
 from .exceptions import ConfigError, InvalidStateError
-from .gait import GaitConfig, GaitState, gait_state, n_future_footholds
+from .gait import GaitConfig, GaitState, dcm_offset_bounds_x, dcm_offset_bounds_y, gait_state, n_future_footholds
 from .model import IPFState, cop_from_motion
 from .mpc_problem import DecisionLayout, MPCProblem, ProblemStructure, build_problem, build_structure, cost_hessian
 from .mpc_qp import QPBuilder, check_backend
@@ -46,6 +46,9 @@ class NMPC:
                 f"N_h dt = {config.horizon.duration} s; the DCM constraint needs the step end inside it"
             )
         self.backend = check_backend(config.sqp.backend)
+        lim, omega, T = config.limits, config.model.omega, gait.step_duration  # margins leave a bound?
+        dcm_offset_bounds_x(lim.step_x.as_tuple(), omega, T, lim.dcm_margin_x)
+        dcm_offset_bounds_y(lim.step_y_later.as_tuple(), omega, T, 1, lim.dcm_margin_y)
         self.n_f = n_future_footholds(config.horizon.duration, gait.step_duration)
         self.layout = DecisionLayout(config.horizon.n_samples, self.n_f)
         self.pred = PredictionMatrices.build(dt, config.horizon.n_samples)

@@ -92,13 +92,23 @@ def n_future_footholds(horizon_duration: float, step_duration: float) -> int:
     return int(math.floor(horizon_duration / step_duration - 1e-9)) + 1
 
 
-def dcm_offset_bounds_x(step_x: tuple[float, float], omega: float, step_duration: float) -> tuple[float, float]:
-    """Sagittal DCM-offset bounds of eq. 11: ``b = s / (exp(omega T) - 1)``."""
+def dcm_offset_bounds_x(step_x: tuple[float, float], omega: float, step_duration: float,
+                        margin: float = 0.0) -> tuple[float, float]:
+    """Sagittal DCM-offset bounds of eq. 11: ``b = s / (exp(omega T) - 1)``, shrunk by ``margin``."""
     e = math.exp(omega * step_duration) - 1.0
-    return (step_x[0] / e, step_x[1] / e)
+    return _shrunk((step_x[0] / e, step_x[1] / e), margin, "dcm_margin_x")
 
 
-def dcm_offset_bounds_y(width: tuple[float, float], omega: float, step_duration: float, side: int) -> tuple[float, float]:
+def _shrunk(bounds: tuple[float, float], margin: float, name: str) -> tuple[float, float]:
+    lo, hi = bounds[0] + margin, bounds[1] - margin
+    if lo > hi:
+        raise ConfigError(f"limits.{name} = {margin} m leaves no DCM offset: the bounds are "
+                          f"[{bounds[0]:.4f}, {bounds[1]:.4f}] m, so it must be at most {(bounds[1] - bounds[0]) / 2:.4f} m")
+    return lo, hi
+
+
+def dcm_offset_bounds_y(width: tuple[float, float], omega: float, step_duration: float, side: int,
+                        margin: float = 0.0) -> tuple[float, float]:
     """Lateral DCM-offset bounds for the alternating gait (infinity-step capturability).
 
     With ``E = exp(omega T)`` and the step width limited to ``[w_min, w_max]``, the LIP
@@ -106,11 +116,13 @@ def dcm_offset_bounds_y(width: tuple[float, float], omega: float, step_duration:
     bounded iff ``side * b`` lies in ``[(E w_min - w_max), (E w_max - w_min)] / (E^2 - 1)``.
     The periodic gait of width ``w`` has ``side * b = w / (1 + E)``, strictly inside for
     ``w_min < w < w_max``. ``side`` is that of the current stance foot (+1 left).
+    ``margin`` shrinks the interval on both sides (``limits.dcm_margin_y``).
     """
     w_min, w_max = width
     E = math.exp(omega * step_duration)
     lo = (E * w_min - w_max) / (E * E - 1.0)
     hi = (E * w_max - w_min) / (E * E - 1.0)
+    lo, hi = _shrunk((lo, hi), margin, "dcm_margin_y")
     return (lo, hi) if side > 0 else (-hi, -lo)
 
 

@@ -211,8 +211,8 @@ def build_structure(config: NMPCConfig, gait: GaitConfig, time_remaining: float,
     # DCM offset at the end of the current step (eq. 10-11): c + cdot / omega - d_1
     ps, pu, vs, vu = pred.rows_at_time(time_remaining)
     step_x = lim.step_x.as_tuple()
-    bx = dcm_offset_bounds_x(step_x, omega, T)
-    by = dcm_offset_bounds_y(lim.step_y_later.as_tuple(), omega, T, side)
+    bx = dcm_offset_bounds_x(step_x, omega, T, lim.dcm_margin_x)
+    by = dcm_offset_bounds_y(lim.step_y_later.as_tuple(), omega, T, side, lim.dcm_margin_y)
     for axis, b in ((0, bx), (1, by)):
         r = np.zeros(n_t)
         r[lay.acc(axis)] = pu + vu / omega

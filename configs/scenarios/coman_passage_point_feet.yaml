@@ -8,7 +8,7 @@
 # plan (controller: wbc). Passes the passage and the stair, STILL FALLS on the upper level
 # (12.5 s): see the README.
 nmpc: point_feet
-nmpc_overrides: {cop: {soft: false}}
+nmpc_overrides: {cop: {soft: false}, limits: {dcm_margin_y: 0.02}}
 plant: coman
 scene: passage
 duration: 14.0

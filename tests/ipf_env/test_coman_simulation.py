@@ -62,7 +62,8 @@ def test_point_feet_torso_feedback_holds_the_flywheel():
     for k in (0.0, 1.0):
         servo = {"controller": "servo", "weight_shift_duration": 0.0, "lift": 0.04, "torso_feedback": k}
         gait = sc.gait.model_copy(update={"step_duration": 0.4})
-        r = run_coman(sc.model_copy(update={"duration": 1.0, "tracking": servo, "gait": gait}))
+        r = run_coman(sc.model_copy(update={"duration": 1.0, "tracking": servo, "gait": gait,
+                                            "nmpc_overrides": {"cop": {"soft": False}}}))
         assert not r.summary["fell"]
         tilt[k] = float(np.degrees(np.abs(r.trajectory["angles"]).max()))
     assert tilt[0.0] > 15.0 and tilt[1.0] < 10.0
@@ -109,6 +110,22 @@ def test_wbc_point_feet_steps_and_its_forces_match_mujoco():
     assert not sim.fell and sim.wbc.failures == 0
     rms = np.sqrt(np.mean(np.square(errs), axis=0)) / (sim.wbc.mass * 9.81)
     assert len(errs) > 20 and rms[0] < 0.05 and rms[1] < 0.05 and rms[2] < 0.25
+
+
+@pytest.mark.slow
+def test_point_feet_pass_the_passage_and_climb_the_stair():
+    """The paper's Fig. 8 on the robot (shipped scenario, 14 s): the point-foot COMAN walks under the
+    0.91 m ceiling without touching it, climbs the 2 cm stair at x = 2 m and walks on without falling."""
+    sc = load_scenario("coman_passage_point_feet")
+    r = run_coman(sc)
+    s, tr = r.summary, r.trajectory
+    assert not s["fell"] and s["ceiling_touches"] == 0 and s["wbc_failures"] == 0
+    x, y = tr["com"][:, 0], tr["com"][:, 1]
+    under = (x > 0.4) & (x < 1.6)
+    assert under.sum() > 100 and np.all(np.abs(y[under]) < 0.45)  # the ceiling spans |y| <= 0.5 m
+    assert x[-1] > 3.0
+    on_top = [st for st in r.steps if st["support"][0] > 2.1]
+    assert len(on_top) > 10 and all(abs(st["support"][2] - 0.02) < 0.01 for st in on_top)
 
 
 def test_wbc_needs_point_feet_and_no_weight_shift():

@@ -103,3 +103,24 @@ def test_terrain_by_position_sets_reference_heights():
     assert np.allclose(gs.foothold_refs[:, 2], [0.0, 0.02, 0.02, 0.02])
     with pytest.raises(Exception, match="increasing x_start"):
         GaitConfig(terrain=((2.0, 0.02), (1.0, 0.0)))
+
+
+def test_dcm_margin_shrinks_the_bounds_and_is_validated():
+    """``limits.dcm_margin_*`` moves both DCM-offset bounds inwards by the margin (mirrored on a right
+    stance); a margin that leaves nothing is a ConfigError naming the field and its largest value."""
+    from nmpc import NMPC
+    from nmpc.config import load_nmpc_config
+    from nmpc.exceptions import ConfigError
+
+    T, width = 0.3, (0.11, 0.3452)
+    lo, hi = dcm_offset_bounds_y(width, OMEGA, T, +1)
+    assert dcm_offset_bounds_y(width, OMEGA, T, +1, 0.02) == pytest.approx((lo + 0.02, hi - 0.02))
+    assert dcm_offset_bounds_y(width, OMEGA, T, -1, 0.02) == pytest.approx((-hi + 0.02, -lo - 0.02))
+    xlo, xhi = dcm_offset_bounds_x((-0.2, 0.3), OMEGA, T)
+    assert dcm_offset_bounds_x((-0.2, 0.3), OMEGA, T, 0.01) == pytest.approx((xlo + 0.01, xhi - 0.01))
+    with pytest.raises(ConfigError, match=r"limits.dcm_margin_y = 0.1 m .* at most"):
+        dcm_offset_bounds_y(width, OMEGA, T, +1, 0.1)
+    cfg = load_nmpc_config("point_feet")
+    cfg = cfg.model_copy(update={"limits": cfg.limits.model_copy(update={"dcm_margin_y": 0.1})})
+    with pytest.raises(ConfigError, match="dcm_margin_y"):
+        NMPC(cfg, GaitConfig(step_duration=T), 0.05)

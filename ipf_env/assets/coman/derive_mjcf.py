@@ -504,8 +504,9 @@ def main(argv=None) -> None:
         elif terrain == "passage":
             # ceiling: underside at z = 0.91 m over x in [0.4, 1.6] m, 1.0 m wide, 0.05 m thick
             env_geom(world, "ceiling", [0.6, 0.5, 0.025], [1.0, 0.0, 0.91 + 0.025], rgba="0.6 0.45 0.35 0.8")
-            # one 2 cm step at x = 2.0 m: a 1.5 m platform, x in [2.0, 3.5] m
-            env_geom(world, "step", [0.75, 0.5, 0.01], [2.75, 0.0, 0.01])
+            # one 2 cm step at x = 2.0 m onto a platform that lasts the scenario (x in [2.0, 7.0] m,
+            # 3 m wide): the robot must not walk off an edge its terrain map does not have
+            env_geom(world, "step", [2.5, 1.5, 0.01], [4.5, 0.0, 0.01])
         if model_file not in homes:
             tmp = out / f".{fname}.tmp"
             write_xml(root, tmp, header)

@@ -15,7 +15,7 @@
     <geom name="floor" type="plane" size="0 0 0.05" material="grid" contype="1" conaffinity="2" friction="1 0.005 0.0001" />
     <camera name="track" mode="trackcom" pos="0.3 -2.4 0.8" xyaxes="1 0 0 0 0.3 1" />
     <geom name="ceiling" type="box" size="0.6 0.5 0.025" pos="1 0 0.935" contype="1" conaffinity="2" rgba="0.6 0.45 0.35 0.8" />
-    <geom name="step" type="box" size="0.75 0.5 0.01" pos="2.75 0 0.01" contype="1" conaffinity="2" rgba="0.55 0.55 0.5 1" />
+    <geom name="step" type="box" size="2.5 1.5 0.01" pos="4.5 0 0.01" contype="1" conaffinity="2" rgba="0.55 0.55 0.5 1" />
   </worldbody>
   <keyframe>
     <key name="home" qpos="0 0 0.4668 1 0 0 0 0 0 0 0 -0.1 0 -0.3 0 0 0 0 0.1 0 -0.3 0 0 0 -0.4588336504 0 0 0.9796050154 0 -0.5207713651 -0.4588336504 0 0 0.9796050154 0 -0.5207713651" ctrl="0 0 0 0 -0.1 0 -0.3 0 0 0 0 0.1 0 -0.3 0 0 0 -0.4588336504 0 0 0.9796050154 0 -0.5207713651 -0.4588336504 0 0 0.9796050154 0 -0.5207713651" />
