@@ -48,8 +48,10 @@ class TrackingConfig(BaseModel):
     velocity_lead: bool = Field(True, description="servo set-point lead (kv/kp) qdot_ref: damp the velocity error, not the velocity")
     waist_velocity_lead: bool = Field(True, description="the same lead on the waist joints (the flywheel)")
     state_feedback_gain: float = Field(
-        0.2, ge=0.0, le=1.0,
-        description="NMPC initial state = prediction + gain (measurement - prediction); 1 = raw measurement")
+        0.3, ge=0.0, le=1.0,
+        description="NMPC initial state = prediction + gain (measurement - prediction); 1 = raw measurement. "
+                    "0.3: the largest on a 0.05 grid with a step of margin at which every shipped robot "
+                    "scenario passes (the stairs fall from 0.4)")
     angle_feedback_gain: float | None = Field(
         None, ge=0.0, le=1.0, description="observer gain of the body angles (None: state_feedback_gain)")
     innovation_low: float = Field(0.01, ge=0.0, description="DCM innovation below which the gain is state_feedback_gain, m")

@@ -4,6 +4,7 @@ and an arrow for the push."""
 from __future__ import annotations
 
 import os
+from pathlib import Path
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
@@ -56,6 +57,7 @@ class VideoWriter:
         self.fps = fps
         self.renderer = mujoco.Renderer(sim.model, height=height, width=width)
         self.camera = make_camera()
+        Path(path).parent.mkdir(parents=True, exist_ok=True)
         self.writer = imageio.get_writer(path, fps=fps, codec="libx264", quality=7, macro_block_size=1)
         self.next_time = 0.0
         self.frames = 0

@@ -1,12 +1,13 @@
 # Paper Fig. 8: the point-foot COMAN walks under a 0.91 m ceiling (x in [0.4, 1.6] m) with
-# h_c_ref lowered by 4 cm, then climbs a 2 cm stair at x = 2.0 m (terrain by position: the
-# robot's steps are not all 0.1 m). On the robot's point contacts the soft CoP of Table II
-# asks for CoPs a point cannot produce (see README), so the hard-CoP variant runs here (DAQP
-# solves it), T = 0.3 s (0.4 s falls sooner). Two point contacts cannot stand still: the gait starts at once, with
-# the CoM velocity that puts the DCM on the gait's initial offset (start_moving). Position
-# servos fight the unactuated pendulum on a point: the torque-level whole-body QP tracks the
-# plan (controller: wbc). Passes the passage and the stair, STILL FALLS on the upper level
-# (12.5 s): see the README.
+# h_c_ref lowered by 4 cm, then climbs a 2 cm stair at x = 2.0 m onto a platform (terrain by
+# position: the robot's steps are not all 0.1 m). On the robot's point contacts the soft CoP
+# of Table II asks for CoPs a point cannot produce (see README), so the hard-CoP variant runs
+# here (DAQP solves it), T = 0.3 s (0.4 s falls). The lateral DCM-offset bounds are shrunk by
+# 2 cm (limits.dcm_margin_y): without it the plans put the final DCM on the inner edge of the
+# viable set every other step and the walk drifted up to 1.5 m sideways. Two point contacts
+# cannot stand still: the gait starts at once, with the CoM velocity that puts the DCM on the
+# gait's initial offset (start_moving). Position servos fight the unactuated pendulum on a
+# point: the torque-level whole-body QP tracks the plan (controller: wbc).
 nmpc: point_feet
 nmpc_overrides: {cop: {soft: false}, limits: {dcm_margin_y: 0.02}}
 plant: coman
