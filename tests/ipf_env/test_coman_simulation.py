@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 import pytest
 
@@ -126,6 +128,30 @@ def test_point_feet_pass_the_passage_and_climb_the_stair():
     assert x[-1] > 3.0
     on_top = [st for st in r.steps if st["support"][0] > 2.1]
     assert len(on_top) > 10 and all(abs(st["support"][2] - 0.02) < 0.01 for st in on_top)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("force", [(100.0, 0.0, 0.0), (0.0, 50.0, 0.0)])
+def test_point_feet_recover_from_a_push(force):
+    """Point feet keep stepping, hip and height strategies (paper Sec. IV-B): a 0.1 s push while stepping
+    in place at T = 0.3 s (measured limits at this onset: 170 N forward, 80 N to the left) is recovered."""
+    sc = _point_feet_stepping(5.0).model_copy(update={"pushes": (Push(time=2.0, duration=0.1, force=force),)})
+    r = run_coman(sc)
+    assert not r.summary["fell"] and r.summary["wbc_failures"] == 0
+    # the push acted as an impulse: against the unpushed run, the CoM velocity along it has
+    # changed by F dt / m at the end of the push (momentum balance; the controller's reaction
+    # within the 0.1 s is the tolerance)
+    axis = int(np.argmax(np.abs(force)))
+    t0, v0 = _unpushed_point_feet_run()
+    t, v = r.trajectory["t"], r.trajectory["com_vel"][:, axis]
+    extra = (np.interp(2.1, t, v) - np.interp(2.0, t, v)) - (np.interp(2.1, t0, v0[:, axis]) - np.interp(2.0, t0, v0[:, axis]))
+    assert extra == pytest.approx(force[axis] * 0.1 / 31.46, rel=0.3)
+
+
+@functools.lru_cache(maxsize=1)
+def _unpushed_point_feet_run():
+    r = run_coman(_point_feet_stepping(2.2))
+    return r.trajectory["t"], r.trajectory["com_vel"]
 
 
 def test_wbc_needs_point_feet_and_no_weight_shift():
