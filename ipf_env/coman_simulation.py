@@ -89,8 +89,6 @@ class ComanSimulation:
         self.tracker = WholeBodyTracker(self.model, self.ix, self.tracking, self.home_qpos)
         self.wbc = None
         if self.tracking.controller == "wbc":
-            if not point:
-                raise ConfigError("tracking.controller = 'wbc' needs point feet (a single stance contact point)")
             if self.tracking.weight_shift_duration != 0.0:
                 raise ConfigError("tracking.controller = 'wbc' starts stepping at once: set "
                                   f"tracking.weight_shift_duration to 0 (got {self.tracking.weight_shift_duration})")
@@ -284,8 +282,12 @@ class ComanSimulation:
             landing = tc.hold_fraction + (1.0 - tc.hold_fraction) * tc.swing_land_fraction
             touching = tuple(s for s in ("L", "R") if self._in_contact(s)
                              and (s == stance or ph < tc.hold_fraction or ph >= landing))
+        cop = None
+        if not self.wbc.point_feet:  # the plan's CoP of this interval, on the support
+            k = plan.interval(self.time - plan.time)
+            cop = np.array([plan.cop[k, 0], plan.cop[k, 1], self._support[2]])
         tau = self.wbc.torques(d, stance, swing, pos, vel, acc, self.ankle_target[swing], self.ik_ticks * self.h,
-                               self.tracker.q_target, touching)
+                               self.tracker.q_target, touching, cop)
         if tau is not None:
             np.clip(tau, m.actuator_ctrlrange[:, 0], m.actuator_ctrlrange[:, 1], out=d.ctrl)
 
@@ -373,7 +375,7 @@ class ComanSimulation:
             return
         ctl = self.controller
         t = self.time
-        if self.wbc is not None and self.plan is not None:
+        if self.wbc is not None and self.wbc.point_feet and self.plan is not None:
             # point feet: the support is where the stance sphere touches (it lands off the ankle's xy)
             side = self.stance_side(self.step_index)
             if self._in_contact(side):

@@ -58,7 +58,8 @@ class TrackingConfig(BaseModel):
     innovation_high: float = Field(0.03, gt=0.0, description="DCM innovation above which the measurement is taken whole, m")
     controller: Literal["servo", "wbc"] = Field(
         "servo", description="servo: IK joint targets to the position servos; wbc: torque-level whole-body QP "
-                             "(coman_wbc, point feet)")
+                             "(coman_wbc; point feet, or box feet with corner forces and a CoP task; starts "
+                             "without a weight shift)")
     wbc: WBCConfig = Field(default_factory=WBCConfig, description="gains and weights of the whole-body QP")
     start_moving: bool = Field(
         False, description="start the gait with the CoM velocity that puts the DCM on the gait's initial offset "

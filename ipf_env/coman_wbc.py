@@ -1,15 +1,21 @@
-"""Torque-level whole-body control of COMAN (``tracking.controller: wbc``), for point feet.
+"""Torque-level whole-body control of COMAN (``tracking.controller: wbc``).
 
 On a point contact the ankle cannot act on the ground and position servos fight the
 unactuated pendulum (README, *Point feet on the robot*). This controller instead solves, at
 every physics step, one QP over the joint accelerations ``qdd`` (all ``nv`` dofs) and the
-stance contact force ``f`` (3):
+contact forces ``f`` of the feet on the ground (3 per contact point: the sphere of a point
+foot, the four sole corners of a box foot):
 
     min  sum_i w_i |A_i [qdd; f] - b_i|^2 + reg |[qdd; f]|^2
     s.t. M_base qdd + h_base = J_c,base^T f          (floating-base rows of M qdd + h = S^T tau + J_c^T f)
-         J_c qdd + Jdot_c qd = 0                      (the stance point does not accelerate)
-         |f_x|, |f_y| <= mu f_z,  f_z >= f_min        (friction pyramid, unilateral)
+         J_foot qdd + Jdot_foot qd = 0                (a contact foot does not accelerate: its point,
+                                                       or for a box foot its 6-DoF motion)
+         |f_x|, |f_y| <= mu f_z,  f_z >= 0            (friction pyramid per point, unilateral;
+                                                       the stance foot carries at least f_min)
          tau_min <= M_a qdd + h_a - J_c,a^T f <= tau_max   (actuator limits)
+
+Corner forces keep the CoP of a box foot on its sole by construction. For box feet a task
+puts the CoP of *all* the contact forces (both feet in double support) at the plan's CoP.
 
 with tasks: ``f = m (cdd_plan + PD + g)`` (the NMPC's CoM acceleration, i.e. the centroidal
 force), the torso's world roll/pitch following the plan's flywheel angles (yaw held at 0),
@@ -51,6 +57,8 @@ class WBCConfig(BaseModel):
     kp_posture: float = Field(100.0, ge=0.0)
     kd_posture: float = Field(20.0, ge=0.0)
     w_force: float = Field(0.1, ge=0.0, description="weight of the centroidal force task, per N^2")
+    w_cop: float = Field(0.1, ge=0.0, description="box feet: weight of the CoP task (moment of the contact "
+                                                  "forces about the planned CoP), per (N m)^2")
     w_torso: float = Field(1.0, ge=0.0)
     w_pelvis: float = Field(0.3, ge=0.0)
     w_swing: float = Field(10.0, ge=0.0)
@@ -89,11 +97,22 @@ class WholeBodyQP:
         self.foot_body = {s: model.site_bodyid[index.ankle_site[s]] for s in ("L", "R")}
         spheres = {s: [g for g in index.foot_geoms[s] if model.geom_type[g] == mujoco.mjtGeom.mjGEOM_SPHERE]
                    for s in ("L", "R")}
-        if not all(len(v) == 1 for v in spheres.values()):
-            raise ConfigError("tracking.controller = 'wbc' needs point feet: one sphere geom per foot "
-                              f"(scene has {[len(v) for v in spheres.values()]})")
-        self.sphere = {s: v[0] for s, v in spheres.items()}
-        self.radius = {s: float(model.geom_size[self.sphere[s], 0]) for s in ("L", "R")}
+        boxes = {s: [g for g in index.foot_geoms[s] if model.geom_type[g] == mujoco.mjtGeom.mjGEOM_BOX]
+                 for s in ("L", "R")}
+        if all(len(v) == 1 for v in spheres.values()):
+            self.point_feet = True
+            self.sphere = {s: v[0] for s, v in spheres.items()}
+            self.radius = {s: float(model.geom_size[self.sphere[s], 0]) for s in ("L", "R")}
+        elif all(len(v) == 1 for v in boxes.values()):
+            self.point_feet = False
+            self.box = {s: v[0] for s, v in boxes.items()}
+            # the four bottom corners of the sole box, in the geom frame
+            hx, hy, hz = (float(v) for v in model.geom_size[self.box["L"]])
+            self._corners = np.array([[sx * hx, sy * hy, -hz] for sx in (1, -1) for sy in (1, -1)])
+        else:
+            raise ConfigError("tracking.controller = 'wbc' needs one sphere (point feet) or one box (finite feet) "
+                              f"collision geom per foot (scene has spheres {[len(v) for v in spheres.values()]}, "
+                              f"boxes {[len(v) for v in boxes.values()]})")
         self._M = np.zeros((nv, nv))
         self._jp, self._jr = np.zeros((3, nv)), np.zeros((3, nv))
         self._jpd, self._jrd = np.zeros((3, nv)), np.zeros((3, nv))
@@ -124,7 +143,17 @@ class WholeBodyQP:
         return self._jp.copy(), self._jpd @ d.qvel
 
     def contact_point(self, d, side: str) -> np.ndarray:
-        return d.geom_xpos[self.sphere[side]] - np.array([0.0, 0.0, self.radius[side]])
+        """Point feet: the lowest point of the sphere; box feet: the centre of the sole's bottom."""
+        if self.point_feet:
+            return d.geom_xpos[self.sphere[side]] - np.array([0.0, 0.0, self.radius[side]])
+        return self.contact_points(d, side).mean(axis=0)
+
+    def contact_points(self, d, side: str) -> np.ndarray:
+        """The contact points of a foot in the world, (k, 3): the sphere's bottom or the 4 sole corners."""
+        if self.point_feet:
+            return self.contact_point(d, side)[None, :]
+        g = self.box[side]
+        return d.geom_xpos[g] + self._corners @ d.geom_xmat[g].reshape(3, 3).T
 
     @staticmethod
     def _rpy(d, body) -> np.ndarray:
@@ -138,24 +167,33 @@ class WholeBodyQP:
         return J, -kp * self._rpy(d, body) - kd * (J @ d.qvel) - dJ
 
     def torques(self, d, stance: str, swing: str, ref_pos, ref_vel, ref_acc, swing_target, dt: float,
-                q_posture, touching: tuple[str, ...] | None = None) -> np.ndarray | None:
+                q_posture, touching: tuple[str, ...] | None = None, cop=None) -> np.ndarray | None:
         """Joint torques (per actuator) for the current state ``d`` (after ``mj_forward``).
 
-        ``touching``: the feet in contact now (used with ``contacts: measured``)."""
+        ``touching``: the feet in contact now (used with ``contacts: measured``); ``cop``: the plan's
+        CoP in the world (3,), the target of the box feet's CoP task (ignored for point feet)."""
 
         m, c, ix, nv = self.m, self.c, self.ix, self.nv
         if c.contacts == "measured" and touching is not None:
             feet = [s for s in (stance, swing) if s in touching]
         else:
             feet = [stance]
-        k = len(feet)
+        points = [(side, pt) for side in feet for pt in self.contact_points(d, side)]
+        k = len(points)
         n = nv + 3 * k
         mujoco.mj_fullM(m, d, self._M)
         # M qdd + qfrc_bias = qfrc_actuator + qfrc_passive + J_c^T f (joint damping is passive)
         M, h = self._M, d.qfrc_bias - d.qfrc_passive
-        Jcs = [self._jac(d, self.contact_point(d, s), self.foot_body[s]) for s in feet]
-        Jc = np.vstack([J for J, _ in Jcs]) if k else np.zeros((0, nv))
-        dJc = np.concatenate([dj for _, dj in Jcs]) if k else np.zeros(0)
+        Jc = np.vstack([self._jac(d, pt, self.foot_body[side])[0] for side, pt in points]) if k else np.zeros((0, nv))
+        # a contact foot does not accelerate: its point (point feet) or its 6-DoF motion (box feet)
+        motion = []
+        for side in feet:
+            centre = self.contact_point(d, side)
+            motion.append(self._jac(d, centre, self.foot_body[side]))
+            if not self.point_feet:
+                motion.append(self._jac(d, centre, self.foot_body[side], rotational=True))
+        Jm = np.vstack([J for J, _ in motion]) if motion else np.zeros((0, nv))
+        dJm = np.concatenate([dj for _, dj in motion]) if motion else np.zeros(0)
         P = c.regularization * np.eye(n)
         qv = np.zeros(n)
 
@@ -176,6 +214,13 @@ class WholeBodyQP:
         if k:  # the sum of the contact forces
             task(np.hstack([np.eye(3)] * k), self.mass * (cdd + np.array([0.0, 0.0, self.gravity])), c.w_force,
                  force=True)
+        if k and cop is not None and not self.point_feet and c.w_cop > 0.0:
+            # CoP of all the contact forces at the plan's: their horizontal moment about it vanishes
+            A = np.zeros((2, 3 * k))
+            for i, (_, pt) in enumerate(points):
+                r = pt - np.asarray(cop, dtype=float)
+                A[:, 3 * i:3 * i + 3] = np.array([[0.0, -r[2], r[1]], [r[2], 0.0, -r[0]]])
+            task(A, np.zeros(2), c.w_cop, force=True)
         # torso world roll / pitch = the plan's flywheel angles, yaw held
         torso = ix.torso_body
         Jt, dJt = self._jac(d, d.xipos[torso], torso, rotational=True)
@@ -210,24 +255,28 @@ class WholeBodyQP:
         task(self._select_body, b[~self.arm], c.w_posture)
         task(self._select_arms, b[self.arm], c.w_arms)
         # floating-base dynamics and the contacts
-        Aeq = np.zeros((6 + 3 * k, n))
-        beq = np.zeros(6 + 3 * k)
+        nm = Jm.shape[0]
+        Aeq = np.zeros((6 + nm, n))
+        beq = np.zeros(6 + nm)
         Aeq[:6, :nv] = M[:6]
         Aeq[:6, nv:] = -Jc[:, :6].T
         beq[:6] = -h[:6]
-        Aeq[6:, :nv] = Jc
-        beq[6:] = -dJc
+        Aeq[6:, :nv] = Jm
+        beq[6:] = -dJm
         mu = c.friction
-        Gf = np.zeros((5 * k, n))
-        hf = np.zeros(5 * k)
-        for i, side in enumerate(feet):
+        stance_cols = [nv + 3 * i + 2 for i, (side, _) in enumerate(points) if side == stance]
+        Gf = np.zeros((5 * k + 1, n))
+        hf = np.zeros(5 * k + 1)
+        for i in range(k):
             r, col = 5 * i, nv + 3 * i
             Gf[r, col:col + 3] = (1.0, 0.0, -mu)
             Gf[r + 1, col:col + 3] = (-1.0, 0.0, -mu)
             Gf[r + 2, col:col + 3] = (0.0, 1.0, -mu)
             Gf[r + 3, col:col + 3] = (0.0, -1.0, -mu)
             Gf[r + 4, col:col + 3] = (0.0, 0.0, -1.0)
-            hf[r + 4] = -(c.min_normal_force if side == stance else 0.0)
+        if stance_cols:  # the stance foot carries at least f_min
+            Gf[-1, stance_cols] = -1.0
+            hf[-1] = -c.min_normal_force
         Ta = np.zeros((len(ad), n))
         Ta[:, :nv] = M[ad]
         Ta[:, nv:] = -Jc[:, ad].T
@@ -238,5 +287,6 @@ class WholeBodyQP:
         if x is None or not np.all(np.isfinite(x)):
             self.failures += 1
             return None
-        self.last_force = x[nv:nv + 3].copy() if feet and feet[0] == stance else np.zeros(3)  # the stance foot's
+        forces = x[nv:].reshape(-1, 3)
+        self.last_force = sum((f for f, (side, _) in zip(forces, points) if side == stance), np.zeros(3))  # the stance foot's
         return Ta @ x + ta

@@ -154,11 +154,30 @@ def _unpushed_point_feet_run():
     return r.trajectory["t"], r.trajectory["com_vel"]
 
 
-def test_wbc_needs_point_feet_and_no_weight_shift():
+def test_wbc_needs_no_weight_shift():
     from nmpc.exceptions import ConfigError
 
-    with pytest.raises(ConfigError, match="point feet"):
-        ComanSimulation(short(1.0).model_copy(update={"tracking": {"controller": "wbc",
-                                                                   "weight_shift_duration": 0.0}}))
     with pytest.raises(ConfigError, match="weight_shift_duration"):
         ComanSimulation(_point_feet_stepping(1.0, weight_shift_duration=0.5))
+
+
+@pytest.mark.slow
+def test_wbc_finite_feet_steps_with_the_cop_on_the_sole_where_planned():
+    """The whole-body QP on the box feet (4 corner forces per foot): stepping in place does not fall,
+    and in single support the CoP that MuJoCo's contact forces realise (an independent computation)
+    is on the sole and within a few cm of the plan's."""
+    sc = short(4.0).model_copy(update={"tracking": {"controller": "wbc", "weight_shift_duration": 0.0,
+                                                    "start_moving": True}})
+    sim = ComanSimulation(sc, record=False)
+    assert not sim.wbc.point_feet
+    errs = []
+    while sim.time < 4.0 - 1e-9 and not sim.fell:
+        sim.control_step()
+        stance = sim.stance_side(sim.step_index)
+        if 0.3 < sim.phase < 0.9 and sim._in_contact(stance) and not sim._in_contact("L" if stance == "R" else "R"):
+            k = sim.plan.interval(sim.time - sim.plan.time)
+            cop = sim.measured_cop() - sim.support[:2]
+            assert -0.075 < cop[0] < 0.135 and abs(cop[1]) < 0.055  # the sole: x in [-0.07, 0.13], |y| <= 0.05
+            errs.append(sim.measured_cop() - sim.plan.cop[k, :2])
+    assert not sim.fell and sim.wbc.failures == 0 and len(errs) > 10
+    assert np.sqrt(np.mean(np.square(errs), axis=0)).max() < 0.03
