@@ -12,7 +12,9 @@ recovered force of one onset is the largest grid force *with every smaller one r
 (falling is not monotonic in the force on the robot: a bisection would pick either side of
 a gap). Reported per config: the force at the paper's onset (2.4 s), and the mean over the
 onsets with a 95 % t-interval and the paired difference to the previous strategy set.
-Writes ``DIR/push_table.json`` (every run) and ``DIR/push_table.md``.
+Writes ``DIR/push_table.json`` (every run), ``DIR/push_table.md`` and ``DIR/push_table.png``
+(largest recovered force against the onset, per plant); ``--plot-only DIR/push_table.json``
+redraws the figure from a saved table.
 """
 
 from __future__ import annotations
@@ -113,6 +115,32 @@ def hip_authority(nmpc: str = "ablation_ankle_hip", push_duration: float = 0.1) 
             "force_N": m * w * w * e / (1.0 - math.exp(-w * push_duration))}
 
 
+def plot_table(table: dict, path: Path) -> None:
+    """Largest recovered force against the push onset, one panel per plant, the paper's figures dashed."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    plants = list(table["plants"])
+    onsets = np.array(table["onsets_s"])
+    fig, axes = plt.subplots(1, len(plants), figsize=(6.5 * len(plants), 4.2), sharey=True, squeeze=False)
+    for ax, p in zip(axes[0], plants):
+        for (n, label), color in zip(CONFIGS.items(), ("tab:blue", "tab:orange", "tab:green")):
+            e = table["plants"][p][n]
+            ax.plot(onsets, e["per_onset_N"], "o-", color=color, ms=3.5,
+                    label=f"{label}: mean {e['mean_N']:.1f} ± {e['ci95_N']:.1f} N")
+            ax.axhline(PAPER_N[n], color=color, ls="--", lw=0.8)
+        ax.axvline(PAPER_ONSET, color="0.5", lw=0.8, ls=":")
+        ax.set_title(f"{p}: largest recovered forward push (0.1 s), {table['force_step_N']:g} N grid")
+        ax.set_xlabel("push onset on the simulation clock [s] (one step: 0.8 s; dashed: paper)")
+        ax.legend(fontsize=7.5, loc="upper left")
+    axes[0][0].set_ylabel("force [N]")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
 def parse_onsets(text: str) -> list[float]:
     if ":" in text:
         a, b, s = (float(v) for v in text.split(":"))
@@ -128,7 +156,14 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--onsets", default="2.0:2.8:0.05", help="a:b:step or a,b,c (simulation clock, s)")
     parser.add_argument("--plants", default="coman,ipf")
     parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument("--plot-only", metavar="JSON", help="redraw push_table.png from a saved push_table.json")
     args = parser.parse_args(argv)
+    if args.plot_only:
+        out = Path(args.out)
+        out.mkdir(parents=True, exist_ok=True)
+        plot_table(json.loads(Path(args.plot_only).read_text()), out / "push_table.png")
+        print(f"wrote {out / 'push_table.png'}")
+        return 0
     onsets = parse_onsets(args.onsets)
     if PAPER_ONSET not in onsets:
         onsets = sorted(onsets + [PAPER_ONSET])
@@ -175,6 +210,7 @@ def main(argv: list[str] | None = None) -> int:
     lines.append(f"\n{n_runs} runs, {len(onsets)} onsets {onsets[0]}..{onsets[-1]} s, {args.step:g} N grid, "
                  f"{wall:.0f} s wall on {args.workers} workers")
     (out / "push_table.md").write_text("\n".join(lines) + "\n")
+    plot_table(table, out / "push_table.png")
     print("\n".join(lines))
     return 0
 
