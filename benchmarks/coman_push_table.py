@@ -39,28 +39,36 @@ PAPER_N = {"ablation_ankle": 100, "ablation_ankle_hip": 125, "finite_feet": 155}
 PAPER_ONSET = 2.4  # s, simulation clock
 
 
-def recovers(plant: str, nmpc: str, force: float, onset: float) -> bool:
-    """One run: does the robot (or the IPF) survive the forward push of ``force`` N at ``onset``?"""
+def recovers(plant: str, nmpc: str, force: float, onset: float, tracking: dict | None = None) -> bool:
+    """One run: does the robot (or the IPF) survive the forward push of ``force`` N at ``onset``?
+
+    ``onset`` is on the clock of the scenario as shipped, whose gait starts after the default
+    tracker's weight shift; a plant or ``tracking`` without that shift (the IPF, the whole-body
+    QP) gets the push at the same gait time and runs the same gait duration."""
     sc = load_scenario("coman_push_step_in_place")
-    shift = sc.tracking_config().weight_shift_duration  # the IPF has no standing phase
+    shift = sc.tracking_config().weight_shift_duration  # where the shipped gait starts
     coman = plant == "coman"
-    t0 = onset if coman else onset - shift
+    if coman and tracking:
+        sc = sc.model_copy(update={"tracking": {**sc.tracking, **tracking}})
+    own = sc.tracking_config().weight_shift_duration if coman else 0.0
+    t0 = onset - shift + own
     sc = sc.model_copy(update={"nmpc": nmpc, "plant": plant,
                                "pushes": (Push(time=t0, duration=0.1, force=(force, 0.0, 0.0)),)})
     sim = ComanSimulation(sc, record=False) if coman else IPFSimulation(sc, record=False)
-    end = sc.duration if coman else sc.duration - shift
+    end = sc.duration - shift + own
     while sim.time < end - 1e-9 and not sim.fell:
         sim.control_step()
     return not sim.fell
 
 
-def scan(plant: str, nmpc: str, onset: float, forces: list[float], extra: int = 2) -> dict[float, bool]:
+def scan(plant: str, nmpc: str, onset: float, forces: list[float], extra: int = 2,
+         tracking: dict | None = None) -> dict[float, bool]:
     """Outcomes up the force grid until the first fall, and ``extra`` forces beyond it (to show
     gaps: on the robot a larger push is sometimes recovered after a smaller one was not)."""
     outcomes: dict[float, bool] = {}
     left = None
     for f in forces:
-        outcomes[f] = recovers(plant, nmpc, f, onset)
+        outcomes[f] = recovers(plant, nmpc, f, onset, tracking)
         if not outcomes[f] and left is None:
             left = extra
         elif left is not None:
@@ -156,6 +164,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--onsets", default="2.0:2.8:0.05", help="a:b:step or a,b,c (simulation clock, s)")
     parser.add_argument("--plants", default="coman,ipf")
     parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument("--tracking", default="{}", help="COMAN tracking options as YAML/JSON, e.g. "
+                        "'{controller: wbc, weight_shift_duration: 0, start_moving: true}' (the whole-body QP)")
     parser.add_argument("--plot-only", metavar="JSON", help="redraw push_table.png from a saved push_table.json")
     args = parser.parse_args(argv)
     if args.plot_only:
@@ -169,16 +179,21 @@ def main(argv: list[str] | None = None) -> int:
         onsets = sorted(onsets + [PAPER_ONSET])
     forces = [round(args.step * k, 6) for k in range(1, int(args.max_force // args.step) + 1)]
     plants = args.plants.split(",")
-    jobs = [(p, n, o, forces) for p in plants for n in CONFIGS for o in onsets]
+    import yaml
+
+    tracking = yaml.safe_load(args.tracking) or {}
+    if not isinstance(tracking, dict):
+        parser.error(f"--tracking must be a mapping, got {args.tracking!r}")
+    jobs = [(p, n, o, forces, 2, tracking) for p in plants for n in CONFIGS for o in onsets]
     start = time.perf_counter()
     with ProcessPoolExecutor(args.workers) as pool:
         results = list(tqdm(pool.map(_scan, jobs), total=len(jobs), desc="force scans", unit="scan"))
     wall = time.perf_counter() - start
     runs: dict = {}
-    for (p, n, o, _), outcomes in zip(jobs, results):
+    for (p, n, o, *_), outcomes in zip(jobs, results):
         runs.setdefault(p, {}).setdefault(n, {})[o] = outcomes
     n_runs = sum(len(r) for r in results)
-    table: dict = {"onsets_s": onsets, "force_step_N": args.step, "wall_s": wall, "plants": {}}
+    table: dict = {"onsets_s": onsets, "force_step_N": args.step, "wall_s": wall, "tracking": tracking, "plants": {}}
     lines = ["| strategies (config) | paper | plant | at 2.4 s (mid-step) | mean over onsets (95 % CI) | "
              "paired gain over the row above |", "|---|---|---|---|---|---|"]
     for p in plants:

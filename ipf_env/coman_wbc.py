@@ -68,6 +68,9 @@ class WBCConfig(BaseModel):
     regularization: float = Field(1e-6, gt=0.0)
     friction: float = Field(0.7, gt=0.0, le=2.0, description="friction pyramid coefficient")
     min_normal_force: float = Field(5.0, ge=0.0, description="N")
+    joint_limit_horizon: float = Field(
+        0.1, ge=0.0, description="s; the joint accelerations keep every actuated joint inside its range over this "
+                                 "horizon (a joint at its stop takes a constraint force the QP does not model); 0: off")
     solver: str = Field("daqp", description="qpsolvers backend")
     contacts: Literal["stance", "measured"] = Field(
         "measured", description="stance: the scheduled stance foot is the one contact; measured: the feet that "
@@ -87,6 +90,9 @@ class WholeBodyQP:
         self.act_dof = np.array([model.jnt_dofadr[j] for j in jnt])
         self.act_qpos = np.array([model.jnt_qposadr[j] for j in jnt])
         self.tau_lim = model.actuator_forcerange.copy()
+        jnt_ids = model.actuator_trnid[:, 0]
+        self._q_range = model.jnt_range[jnt_ids].copy()
+        self._q_limited = model.jnt_limited[jnt_ids].astype(bool)
         body_act = set(index.act_waist.tolist()) | set(index.act_leg["L"].tolist()) | set(index.act_leg["R"].tolist())
         self.arm = np.array([i not in body_act for i in range(model.nu)])
         select = np.zeros((model.nu, nv))  # one row per actuated dof
@@ -283,6 +289,22 @@ class WholeBodyQP:
         ta = h[ad]
         G = np.vstack([Gf, Ta, -Ta])
         hv = np.concatenate([hf, self.tau_lim[:, 1] - ta, ta - self.tau_lim[:, 0]])
+        tau_h = c.joint_limit_horizon
+        if tau_h > 0.0:
+            # q + qd tau + qdd tau^2 / 2 within the range (qdd bounded below / above; never tighter than
+            # the acceleration that stops the joint at the limit when it is already past it)
+            q, qd = d.qpos[self.act_qpos], d.qvel[ad]
+            lim = self._q_limited
+            lo = 2.0 * (self._q_range[:, 0] - q - qd * tau_h) / tau_h ** 2
+            hi = 2.0 * (self._q_range[:, 1] - q - qd * tau_h) / tau_h ** 2
+            big = 1e4
+            lo = np.where(lim, np.minimum(lo, big), -big)
+            hi = np.where(lim, np.maximum(hi, -big), big)
+            lo, hi = np.minimum(lo, hi), np.maximum(lo, hi)
+            S = np.zeros((len(ad), n))
+            S[np.arange(len(ad)), ad] = 1.0
+            G = np.vstack([G, S, -S])
+            hv = np.concatenate([hv, hi, -lo])
         x = solve_qp(P, qv, G, hv, Aeq, beq, solver=c.solver)
         if x is None or not np.all(np.isfinite(x)):
             self.failures += 1
