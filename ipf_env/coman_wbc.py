@@ -13,6 +13,7 @@ foot, the four sole corners of a box foot):
          |f_x|, |f_y| <= mu f_z,  f_z >= 0            (friction pyramid per point, unilateral;
                                                        the stance foot carries at least f_min)
          tau_min <= M_a qdd + h_a - J_c,a^T f <= tau_max   (actuator limits)
+         q + qd T + qdd T^2 / 2 within the joint ranges    (T = joint_limit_horizon)
 
 Corner forces keep the CoP of a box foot on its sole by construction. For box feet a task
 puts the CoP of *all* the contact forces (both feet in double support) at the plan's CoP.
