@@ -140,7 +140,11 @@ def plot_table(table: dict, path: Path) -> None:
                     label=f"{label}: mean {e['mean_N']:.1f} ± {e['ci95_N']:.1f} N")
             ax.axhline(PAPER_N[n], color=color, ls="--", lw=0.8)
         ax.axvline(PAPER_ONSET, color="0.5", lw=0.8, ls=":")
-        ax.set_title(f"{p}: largest recovered forward push (0.1 s), {table['force_step_N']:g} N grid")
+        tracker = ""
+        if p == "coman":
+            tracker = ", whole-body QP" if table.get("tracking", {}).get("controller") == "wbc" else ", servo tracker"
+        ax.set_title(f"{p}{tracker}: largest recovered forward push (0.1 s), {table['force_step_N']:g} N grid",
+                     fontsize=10)
         ax.set_xlabel("push onset on the simulation clock [s] (one step: 0.8 s; dashed: paper)")
         ax.legend(fontsize=7.5, loc="upper left")
     axes[0][0].set_ylabel("force [N]")
