@@ -99,6 +99,7 @@ class ComanSimulation:
         self.replan_ticks = self._ticks(scenario.replan_period, "replan_period")
         self.step_ticks = self._ticks(self.gait.step_duration, "gait.step_duration")
         self.ik_ticks = self._ticks(self.tracking.ik_period, "tracking.ik_period")
+        self.wbc_ticks = self._ticks(self.tracking.wbc.period or h, "tracking.wbc.period")
         self.record_ticks = self._ticks(RECORD_PERIOD, "record period")
         self.recording = record
         self.shift_ticks = int(round(self.tracking.weight_shift_duration / self.h))
@@ -308,7 +309,8 @@ class ComanSimulation:
         record = self.recording and self.plan is not None
         for _ in range(n):
             if wbc:
-                self._wbc_step()
+                if self.tick % self.wbc_ticks == 0:
+                    self._wbc_step()
             else:
                 d.ctrl += delta
             mujoco.mj_step(m, d)

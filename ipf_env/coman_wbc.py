@@ -72,6 +72,8 @@ class WBCConfig(BaseModel):
     joint_limit_horizon: float = Field(
         0.1, ge=0.0, description="s; the joint accelerations keep every actuated joint inside its range over this "
                                  "horizon (a joint at its stop takes a constraint force the QP does not model); 0: off")
+    period: float | None = Field(
+        None, gt=0.0, le=0.02, description="s between two QP solves (torques held in between); None: every physics step")
     solver: str = Field("daqp", description="qpsolvers backend")
     contacts: Literal["stance", "measured"] = Field(
         "measured", description="stance: the scheduled stance foot is the one contact; measured: the feet that "

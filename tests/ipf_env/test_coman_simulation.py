@@ -154,6 +154,22 @@ def _unpushed_point_feet_run():
     return r.trajectory["t"], r.trajectory["com_vel"]
 
 
+def test_wbc_period_holds_the_torques_between_solves():
+    """``tracking.wbc.period``: one QP per period (torques held in between); it must be a multiple of
+    the physics step, the error names the field."""
+    from nmpc.exceptions import ConfigError
+
+    with pytest.raises(ConfigError, match="tracking.wbc.period"):
+        ComanSimulation(_point_feet_stepping(0.2, wbc={"period": 0.003}))
+    sim = ComanSimulation(_point_feet_stepping(0.2, wbc={"period": 0.004}), record=False)
+    calls = []
+    solve = sim.wbc.torques
+    sim.wbc.torques = lambda *a, **k: calls.append(sim.tick) or solve(*a, **k)
+    sim.control_step()
+    sim.control_step()
+    assert len(calls) == sim.tick // 2 and all(t % 2 == 0 for t in calls)
+
+
 def test_wbc_needs_no_weight_shift():
     from nmpc.exceptions import ConfigError
 
