@@ -64,8 +64,10 @@ class ComanSimulation:
         self.model = mujoco.MjModel.from_xml_path(str(scene_path(self.scene)))
         self.data = mujoco.MjData(self.model)
         self.ix: ComanIndex = index_model(self.model)
-        self._foot_geom_set = frozenset(self.ix.foot_geoms["L"]) | frozenset(self.ix.foot_geoms["R"])
+        self._side_geoms = {s: frozenset(int(g) for g in self.ix.foot_geoms[s]) for s in ("L", "R")}
+        self._foot_geom_set = self._side_geoms["L"] | self._side_geoms["R"]
         self._ceiling = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_GEOM, "ceiling")  # -1: no ceiling
+        self._ceiling_geoms = frozenset((self._ceiling,)) if self._ceiling >= 0 else frozenset()
         key = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_KEY, "home")
         if key < 0:
             raise ConfigError(f"scene {self.scene!r} has no 'home' keyframe")
@@ -334,15 +336,12 @@ class ComanSimulation:
         return float(d.xpos[root, 2]) - self._support[2] < FALL_PELVIS_HEIGHT or tilt > FALL_TILT or far > FALL_DISTANCE
 
     def _in_contact(self, side: str) -> bool:
-        return any(self._touches(g) for g in self.ix.foot_geoms[side])
+        return self._touches(self._side_geoms[side])
 
-    def _touches(self, geom: int) -> bool:
+    def _touches(self, geoms: frozenset[int]) -> bool:
+        """Whether any contact involves one of ``geoms``."""
         d = self.data
-        for i in range(d.ncon):
-            c = d.contact[i]
-            if c.geom1 == geom or c.geom2 == geom:
-                return True
-        return False
+        return any(d.contact[i].geom1 in geoms or d.contact[i].geom2 in geoms for i in range(d.ncon))
 
     def measured_cop(self) -> np.ndarray:
         """CoP of the foot-ground contact forces (xy), or the support if no contact."""
@@ -398,7 +397,7 @@ class ComanSimulation:
             # split the interval at push boundaries so that forces start and stop on time
             self._integrate(q_prev, q_next, n, force)
             q_prev = q_next
-            if self._ceiling >= 0 and self._touches(self._ceiling):
+            if self._ceiling_geoms and self._touches(self._ceiling_geoms):
                 self.ceiling_touches += 1
             if self._fallen():
                 self.fell = True

@@ -145,11 +145,23 @@ class WholeBodyQP:
         model.actuator_ctrllimited[:] = 1
 
     def _jac(self, d, point, body, rotational: bool = False):
+        """Translational (or rotational) Jacobian at ``point`` of ``body`` and its ``Jdot qdot``."""
         mujoco.mj_jac(self.m, d, self._jp, self._jr, point, body)
         mujoco.mj_jacDot(self.m, d, self._jpd, self._jrd, point, body)
         if rotational:
             return self._jr.copy(), self._jrd @ d.qvel
         return self._jp.copy(), self._jpd @ d.qvel
+
+    def _jac6(self, d, point, body):
+        """Both Jacobians stacked (translational rows first) and their ``Jdot qdot``, from one evaluation."""
+        mujoco.mj_jac(self.m, d, self._jp, self._jr, point, body)
+        mujoco.mj_jacDot(self.m, d, self._jpd, self._jrd, point, body)
+        return np.vstack([self._jp, self._jr]), np.concatenate([self._jpd @ d.qvel, self._jrd @ d.qvel])
+
+    def _jac_force(self, d, point, body):
+        """Translational Jacobian only: maps a contact force at ``point`` into joint space."""
+        mujoco.mj_jac(self.m, d, self._jp, None, point, body)
+        return self._jp.copy()
 
     def contact_point(self, d, side: str) -> np.ndarray:
         """Point feet: the lowest point of the sphere; box feet: the centre of the sole's bottom."""
@@ -193,14 +205,13 @@ class WholeBodyQP:
         mujoco.mj_fullM(m, d, self._M)
         # M qdd + qfrc_bias = qfrc_actuator + qfrc_passive + J_c^T f (joint damping is passive)
         M, h = self._M, d.qfrc_bias - d.qfrc_passive
-        Jc = np.vstack([self._jac(d, pt, self.foot_body[side])[0] for side, pt in points]) if k else np.zeros((0, nv))
         # a contact foot does not accelerate: its point (point feet) or its 6-DoF motion (box feet)
-        motion = []
-        for side in feet:
-            centre = self.contact_point(d, side)
-            motion.append(self._jac(d, centre, self.foot_body[side]))
-            if not self.point_feet:
-                motion.append(self._jac(d, centre, self.foot_body[side], rotational=True))
+        motion = [self._jac(d, self.contact_point(d, side), self.foot_body[side]) if self.point_feet
+                  else self._jac6(d, self.contact_point(d, side), self.foot_body[side]) for side in feet]
+        if self.point_feet:  # the force acts at the point that must not move: the same Jacobian
+            Jc = np.vstack([J for J, _ in motion]) if k else np.zeros((0, nv))
+        else:
+            Jc = np.vstack([self._jac_force(d, pt, self.foot_body[side]) for side, pt in points]) if k else np.zeros((0, nv))
         Jm = np.vstack([J for J, _ in motion]) if motion else np.zeros((0, nv))
         dJm = np.concatenate([dj for _, dj in motion]) if motion else np.zeros(0)
         P = c.regularization * np.eye(n)
