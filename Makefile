@@ -1,21 +1,43 @@
 # Self-installing entry points: `make run` (main job) and `make test`.
+# Both install the exact dependency set of requirements.lock into .venv on first use (and
+# again, into a fresh .venv, whenever the lock changes). `make lock` regenerates the lock.
 PYTHON ?= python3
 VENV := .venv
 PY := $(VENV)/bin/python
+LOCK := requirements.lock
 STAMP := $(VENV)/.installed
+# pip-tools that compiles the lock (in a throwaway venv, never in .venv)
+PIP_TOOLS := pip-tools==7.5.3
+# e.g. `make lock LOCK_ARGS=--upgrade` to move every pin to the newest allowed release
+LOCK_ARGS ?=
 export MUJOCO_GL ?= egl
 
-.PHONY: install run test fig3 table1 bench clean
+.PHONY: install lock lint test check-wheel run fig3 table1 bench clean
 
-$(STAMP): pyproject.toml
+$(STAMP): $(LOCK)
+	rm -rf $(VENV)
 	$(PYTHON) -m venv $(VENV)
-	$(PY) -m pip install --upgrade pip
-	# torch first and pinned: an unpinned torch pulls a multi-GB CUDA build
-	$(PY) -m pip install torch==2.13.0
-	$(PY) -m pip install -e ".[test]"
+	# the locked set, torch included (pinned to its CPU build: an unpinned torch pulls CUDA)
+	$(PY) -m pip install -r $(LOCK)
+	# the project itself, editable, built with the locked setuptools
+	$(PY) -m pip install --no-deps --no-build-isolation -e .
 	touch $(STAMP)
 
 install: $(STAMP)
+
+# Regenerate requirements.lock from pyproject.toml's ranges and requirements.in's pins.
+# Existing pins are kept unless LOCK_ARGS=--upgrade (or --upgrade-package NAME).
+lock:
+	rm -rf .lockenv
+	$(PYTHON) -m venv .lockenv
+	.lockenv/bin/python -m pip install --quiet $(PIP_TOOLS)
+	.lockenv/bin/pip-compile --quiet --extra test --strip-extras --allow-unsafe \
+	    --no-emit-index-url --no-emit-find-links --no-emit-trusted-host $(LOCK_ARGS) \
+	    --output-file $(LOCK) pyproject.toml requirements.in
+	rm -rf .lockenv
+
+lint: $(STAMP)
+	$(VENV)/bin/ruff check .
 
 # Main job: hand-tuned vs best-constant vs the shipped learned schedulers on short push sweeps
 # (8 directions x 2 onsets x 11 forces) of both IPF envs; tables and plots in runs/compare/<env>/.
@@ -26,8 +48,14 @@ run: $(STAMP)
 	$(PY) -m tuning.compare --controllers hand-tuned best-constant learned \
 	    --env ipf_env/IPFPush-v0 --forces 0:300:30 --directions 8 --phases 2 --seed 7 --out runs/compare/IPFPush-v0
 
-test: $(STAMP)
+# The test suite: lint, then pytest (everything, slow tests included). What CI runs.
+test: lint
 	$(PY) -m pytest -q
+
+# A wheel of the project, installed alone (dependencies at the locked versions) into a fresh
+# venv outside the checkout, finds its shipped data: scenario, NMPC configs, MJCF, policies.
+check-wheel: $(STAMP)
+	PY=$(abspath $(PY)) PYTHON=$(PYTHON) bash .ci/check_wheel
 
 fig3: $(STAMP)
 	$(PY) -m ipf_env.scenarios fig3_finite_feet --out runs/fig3_finite_feet
@@ -40,4 +68,4 @@ bench: $(STAMP)
 	$(PY) -m benchmarks.env_speed
 
 clean:
-	rm -rf $(VENV) runs
+	rm -rf $(VENV) .lockenv runs

@@ -4,7 +4,7 @@
 
 For ``ablation_ankle`` (ankle only), ``ablation_ankle_hip`` (ankle + hip) and
 ``finite_feet`` (ankle + hip + stepping + height), the push of
-``configs/scenarios/coman_push_step_in_place.yaml`` (forward, 0.1 s; 2.4 s on the
+``ipf_env/configs/scenarios/coman_push_step_in_place.yaml`` (forward, 0.1 s; 2.4 s on the
 simulation clock is mid-step) is applied at every force of a ``--step`` N grid and every
 onset of ``--onsets`` (the gait starts at 1.2 s; one step is 0.8 s), on the MuJoCo COMAN and
 on the reduced IPF plant (same NMPC, same gait, same push on the gait clock). The largest

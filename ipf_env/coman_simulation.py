@@ -16,7 +16,7 @@ reaching the gait's initial DCM offset at rest, and the gait starts at
 from __future__ import annotations
 
 import math
-from typing import Sequence
+from collections.abc import Sequence
 
 import mujoco
 import numpy as np
@@ -27,8 +27,8 @@ from nmpc.exceptions import ConfigError
 from nmpc.gait import periodic_initial_state
 
 from .coman_model import ComanIndex, index_model, scene_path
-from .coman_wbc import WholeBodyQP
 from .coman_tracking import SwingFoot, TrackingConfig, WholeBodyTracker, min_jerk, quintic_step, roll_pitch, swing_height
+from .coman_wbc import WholeBodyQP
 from .ipf_simulation import RECORD_PERIOD, summarize
 from .pushes import Push, force_at
 from .results import Recorder, SimulationResult

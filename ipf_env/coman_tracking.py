@@ -17,7 +17,6 @@ moving horizontally along an online quintic towards the latest planned foothold
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 from typing import Literal
 

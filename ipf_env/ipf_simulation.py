@@ -7,7 +7,7 @@ the same code. :func:`run_ipf` runs a whole scenario.
 
 from __future__ import annotations
 
-from typing import Sequence
+from collections.abc import Sequence
 
 import numpy as np
 from tqdm.auto import tqdm

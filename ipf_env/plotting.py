@@ -25,7 +25,7 @@ def plot_result(result, path: str | Path) -> Path:
     sc = result.scenario
     t = tr["t"]
     fig, axes = plt.subplots(2, 3, figsize=(16, 8.5))
-    title = f"{sc.name} on {result.plant}: " + ("FELL at %.2f s" % result.summary["fall_time"] if result.summary["fell"] else "no fall")
+    title = f"{sc.name} on {result.plant}: " + (f"FELL at {result.summary['fall_time']:.2f} s" if result.summary["fell"] else "no fall")
     fig.suptitle(title)
 
     ax = axes[0, 0]

@@ -102,7 +102,7 @@ class PushEnvConfig(BaseModel):
         return tuple(v)
 
     @model_validator(mode="after")
-    def _durations(self) -> "PushEnvConfig":
+    def _durations(self) -> PushEnvConfig:
         if self.push_duration_range[0] <= 0.0:
             raise ValueError(f"push_duration_range must be > 0, got {self.push_duration_range}")
         if self.push_force_range[0] < 0.0:
@@ -332,8 +332,9 @@ class ComanPushEnv(PushRecoveryEnv):
         return ComanSimulation(config.scenario(), record=False)
 
     def _render_rgb(self) -> np.ndarray:
-        from .coman_video import make_camera, render_frame
         import mujoco
+
+        from .coman_video import make_camera, render_frame
 
         if self._renderer is None:
             self._renderer = mujoco.Renderer(self.sim.model, height=self.config.render_height,

@@ -3,12 +3,14 @@
 from __future__ import annotations
 
 import copy
+from importlib.resources import files
 from pathlib import Path
 from typing import Any, Literal
 
 import yaml
 from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
+from nmpc.config import CONFIG_DIR as NMPC_CONFIG_DIR
 from nmpc.config import NMPCConfig, load_nmpc_config, parse_nmpc_config, resolve_config_path, validate
 from nmpc.gait import GaitConfig
 
@@ -16,6 +18,9 @@ from .plant import PlantConfig
 from .pushes import Push
 
 PlantName = Literal["ipf", "ipf_ideal", "coman"]
+
+#: Folder of the shipped scenario files (package data ``ipf_env/configs/scenarios``).
+SCENARIO_DIR = Path(str(files("ipf_env") / "configs" / "scenarios"))
 
 
 class Passage(BaseModel):
@@ -29,7 +34,7 @@ class Passage(BaseModel):
     com_height_offset: float = Field(-0.04, ge=-0.2, le=0.0, description="change of h_c_ref inside, m (paper: -4 cm)")
 
     @model_validator(mode="after")
-    def _ordered(self) -> "Passage":
+    def _ordered(self) -> Passage:
         if self.end_x <= self.start_x:
             raise ValueError(f"end_x {self.end_x} must be above start_x {self.start_x}")
         return self
@@ -41,7 +46,7 @@ class Scenario(BaseModel):
     model_config = ConfigDict(frozen=True, extra="forbid")
 
     name: str = Field("scenario", description="name used in outputs")
-    nmpc: str = Field(description="config name under configs/nmpc/ or a path")
+    nmpc: str = Field(description="shipped NMPC config name (nmpc/configs/<name>.yaml) or a path")
     nmpc_overrides: dict[str, Any] = Field(default_factory=dict, description="nested changes to the NMPC config")
     plant: PlantName = Field("ipf", description="ipf | ipf_ideal | coman")
     duration: float = Field(gt=0.0, le=600.0, description="simulated time, s")
@@ -57,7 +62,7 @@ class Scenario(BaseModel):
     @field_validator("nmpc")
     @classmethod
     def _nmpc_exists(cls, v: str) -> str:
-        resolve_config_path(v, "nmpc")
+        resolve_config_path(v, NMPC_CONFIG_DIR, "nmpc")
         return v
 
     def gait_with_passages(self) -> GaitConfig:
@@ -95,8 +100,8 @@ def parse_scenario(data: dict, source: str = "<dict>") -> Scenario:
 
 
 def load_scenario(name_or_path: str | Path) -> Scenario:
-    """Load ``configs/scenarios/<name>.yaml`` or a YAML path."""
-    path = resolve_config_path(name_or_path, "scenarios")
+    """Load a shipped scenario by name (``ipf_env/configs/scenarios/<name>.yaml``) or a YAML path."""
+    path = resolve_config_path(name_or_path, SCENARIO_DIR, "scenario")
     with open(path) as f:
         data = yaml.safe_load(f)
     if isinstance(data, dict):

@@ -17,7 +17,7 @@ from .scenario_config import load_scenario
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m ipf_env.scenarios", description=__doc__.splitlines()[0])
-    parser.add_argument("scenario", help="scenario name under configs/scenarios/ or a YAML path")
+    parser.add_argument("scenario", help="shipped scenario name (ipf_env/configs/scenarios/<name>.yaml) or a YAML path")
     parser.add_argument("--out", required=True, help="output folder")
     parser.add_argument("--plant", choices=["ipf", "ipf_ideal", "coman"], help="override the file's plant")
     parser.add_argument("--video", help="render an MP4 of the run (plant coman)")

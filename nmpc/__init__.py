@@ -1,6 +1,6 @@
 """NMPC of Ding et al. (ICRA 2021) on the nonlinear Inverted Pendulum plus Flywheel model."""
 
-from .config import NMPCConfig, Weights, load_nmpc_config, WEIGHT_NAMES
+from .config import WEIGHT_NAMES, NMPCConfig, Weights, load_nmpc_config
 from .controller import NMPC
 from .exceptions import ConfigError, InvalidStateError, NMPCError
 from .gait import GaitConfig, GaitState

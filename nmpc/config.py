@@ -8,6 +8,7 @@ and what is allowed.
 from __future__ import annotations
 
 import math
+from importlib.resources import files
 from pathlib import Path
 from typing import Literal
 
@@ -16,8 +17,8 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_valida
 
 from .exceptions import ConfigError
 
-#: Folder of the shipped configs (``configs/nmpc`` at the repository root).
-CONFIG_ROOT = Path(__file__).resolve().parent.parent / "configs"
+#: Folder of the shipped NMPC configs (package data ``nmpc/configs``: Table II and the ablations).
+CONFIG_DIR = Path(str(files("nmpc") / "configs"))
 
 #: Names of the 18 weights of Table II, in the paper's order.
 WEIGHT_NAMES: tuple[str, ...] = (
@@ -55,7 +56,7 @@ class Interval(_Frozen):
         return value
 
     @model_validator(mode="after")
-    def _ordered(self) -> "Interval":
+    def _ordered(self) -> Interval:
         if not (math.isfinite(self.low) and math.isfinite(self.high)):
             raise ValueError(f"bounds must be finite, got [{self.low}, {self.high}]")
         if self.low > self.high:
@@ -118,7 +119,7 @@ class Weights(_Frozen):
     def as_dict(self) -> dict[str, float]:
         return {name: float(getattr(self, name)) for name in WEIGHT_NAMES}
 
-    def scaled(self, factors: dict[str, float]) -> "Weights":
+    def scaled(self, factors: dict[str, float]) -> Weights:
         """Weights multiplied by ``factors`` (missing names keep their value)."""
         unknown = set(factors) - set(WEIGHT_NAMES)
         if unknown:
@@ -201,13 +202,13 @@ class NMPCConfig(_Frozen):
     strategies: StrategiesConfig = StrategiesConfig()
     sqp: SQPConfig = SQPConfig()
 
-    def with_weights(self, weights: Weights) -> "NMPCConfig":
+    def with_weights(self, weights: Weights) -> NMPCConfig:
         return self.model_copy(update={"weights": weights})
 
-    def with_sqp(self, **changes: object) -> "NMPCConfig":
+    def with_sqp(self, **changes: object) -> NMPCConfig:
         return self.model_copy(update={"sqp": SQPConfig(**{**self.sqp.model_dump(), **changes})})
 
-    def with_cop(self, **changes: object) -> "NMPCConfig":
+    def with_cop(self, **changes: object) -> NMPCConfig:
         return self.model_copy(update={"cop": CopConfig(**{**self.cop.model_dump(), **changes})})
 
 
@@ -221,15 +222,19 @@ def format_validation_error(error: ValidationError, source: str) -> str:
     return "\n".join(lines)
 
 
-def resolve_config_path(name_or_path: str | Path, kind: str) -> Path:
-    """Resolve a shipped config name (``configs/<kind>/<name>.yaml``) or a file path."""
+def resolve_config_path(name_or_path: str | Path, folder: Path, kind: str) -> Path:
+    """Resolve a shipped config name (``<folder>/<name>.yaml``) or a YAML file path.
+
+    ``folder`` is the package-data folder of the shipped configs of this ``kind`` (e.g.
+    :data:`CONFIG_DIR` for ``nmpc``); ``kind`` only names them in the error.
+    """
     path = Path(name_or_path)
     if path.suffix in (".yaml", ".yml") and path.exists():
         return path
-    shipped = CONFIG_ROOT / kind / f"{name_or_path}.yaml"
+    shipped = folder / f"{name_or_path}.yaml"
     if shipped.exists():
         return shipped
-    available = sorted(p.stem for p in (CONFIG_ROOT / kind).glob("*.yaml"))
+    available = sorted(p.stem for p in folder.glob("*.yaml"))
     raise ConfigError(f"{kind} config {str(name_or_path)!r} is neither a file nor one of {available}")
 
 
@@ -249,8 +254,8 @@ def parse_nmpc_config(data: dict, source: str = "<dict>") -> NMPCConfig:
 
 
 def load_nmpc_config(name_or_path: str | Path) -> NMPCConfig:
-    """Load ``configs/nmpc/<name>.yaml`` or a YAML path into a validated config."""
-    path = resolve_config_path(name_or_path, "nmpc")
+    """Load a shipped config by name (``nmpc/configs/<name>.yaml``) or a YAML path into a validated config."""
+    path = resolve_config_path(name_or_path, CONFIG_DIR, "nmpc")
     with open(path) as f:
         data = yaml.safe_load(f)
     return parse_nmpc_config(data, str(path))

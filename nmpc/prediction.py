@@ -33,7 +33,7 @@ class PredictionMatrices:
     S_pu: np.ndarray  # (n, n) positions at the start of each interval, input part
 
     @classmethod
-    def build(cls, dt: float, n: int) -> "PredictionMatrices":
+    def build(cls, dt: float, n: int) -> PredictionMatrices:
         i = np.arange(1, n + 1)[:, None]  # sample index of the end of interval
         j = np.arange(n)[None, :]  # input index
         P_ps = np.column_stack([np.ones(n), i[:, 0] * dt])

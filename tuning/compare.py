@@ -17,11 +17,11 @@ import sys
 import time
 from pathlib import Path
 
+import numpy as np
+
 from nmpc.exceptions import ConfigError
 
 from .evaluate import add_sweep_arguments, evaluate, spec_from_args
-import numpy as np
-
 from .report import plot_polar, plot_success_vs_force
 from .sweep import bootstrap_ci
 

@@ -1,7 +1,8 @@
-"""Typed training configuration (``configs/tuning/*.yaml``); errors name the field."""
+"""Typed training configuration (shipped: ``tuning/configs/*.yaml``); errors name the field."""
 
 from __future__ import annotations
 
+from importlib.resources import files
 from pathlib import Path
 from typing import Any, Literal
 
@@ -9,6 +10,9 @@ import yaml
 from pydantic import BaseModel, ConfigDict, Field
 
 from nmpc.config import resolve_config_path, validate
+
+#: Folder of the shipped training configs (package data ``tuning/configs``).
+CONFIG_DIR = Path(str(files("tuning") / "configs"))
 
 
 class _Frozen(BaseModel):
@@ -67,5 +71,5 @@ def parse_train_config(data: dict, source: str = "<dict>") -> TrainConfig:
 
 
 def load_train_config(name_or_path: str | Path) -> TrainConfig:
-    path = resolve_config_path(name_or_path, "tuning")
+    path = resolve_config_path(name_or_path, CONFIG_DIR, "tuning")
     return parse_train_config(yaml.safe_load(Path(path).read_text()), str(path))

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import json
 from dataclasses import dataclass
+from importlib.resources import files
 from pathlib import Path
 from typing import Protocol
 
@@ -16,9 +17,10 @@ import numpy as np
 
 from nmpc.exceptions import ConfigError
 
-#: Shipped controllers: ``policies/<env>/learned/policy.zip`` and ``policies/<env>/best_constant/constant.json``
-#: (``<env>`` is the id without its namespace, e.g. ``IPFPush-v0``).
-POLICY_ROOT = Path(__file__).resolve().parent.parent / "policies"
+#: Shipped controllers (package data): ``tuning/policies/<env>/learned/policy.zip`` and
+#: ``tuning/policies/<env>/best_constant/constant.json`` (``<env>`` is the id without its
+#: namespace, e.g. ``IPFPush-v0``).
+POLICY_ROOT = Path(str(files("tuning") / "policies"))
 
 
 def shipped(env_id: str, kind: str) -> Path:

@@ -1,6 +1,6 @@
 """Train a weight-scheduling policy with Stable-Baselines3.
 
-    python -m tuning.train --config configs/tuning/ppo.yaml [--out runs/tuning/NAME] [--resume RUN_DIR]
+    python -m tuning.train --config ppo [--out runs/tuning/NAME] [--resume RUN_DIR]
 
 PPO by default (SAC with ``algorithm: sac``), on ``n_envs`` parallel environments
 (SubprocVecEnv, one process per core), seeded; TensorBoard logs in ``RUN/tb``; a progress
@@ -202,7 +202,7 @@ def train(cfg: TrainConfig, run_dir: Path, resume: bool = False, progress: bool 
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m tuning.train", description=__doc__.splitlines()[0])
-    parser.add_argument("--config", help="configs/tuning/<name>.yaml or a name")
+    parser.add_argument("--config", help="a shipped config name (tuning/configs/<name>.yaml, e.g. ppo) or a YAML path")
     parser.add_argument("--out", help="run folder (default runs/tuning/<name>)")
     parser.add_argument("--resume", help="continue this run folder from its last checkpoint")
     parser.add_argument("--total-timesteps", type=int, help="override total_timesteps")

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import filecmp
 import subprocess
 import sys
 from pathlib import Path
@@ -12,7 +11,6 @@ import numpy as np
 import pytest
 
 ASSETS = Path(__file__).resolve().parents[2] / "ipf_env" / "assets" / "coman"
-REFERENCE = Path("/work/shared/reference/coman")
 SCENES = ["scene.xml", "scene_point_feet.xml", "scene_stairs.xml", "scene_passage.xml"]
 WRISTS = ("ForearmPlate", "Wrj1", "Wrj2")
 HOME_PELVIS = 0.4668
@@ -102,11 +100,55 @@ def test_finite_feet_stands_in_home_pose():
     assert abs(data.qpos[2] - HOME_PELVIS) < 0.02
 
 
-@pytest.mark.skipif(not (REFERENCE / "coman.urdf").exists(), reason="reference URDF not available")
+#: MjModel array prefixes compared by the derivation test: everything that defines the robot
+#: and its scenes (kinematics, inertia, joints, dofs, geoms, sites, actuators, keyframes).
+MODEL_ARRAYS = ("body_", "jnt_", "dof_", "geom_", "site_", "actuator_", "key_", "cam_", "light_", "mat_")
+
+
+def model_arrays(model: mujoco.MjModel) -> dict[str, np.ndarray]:
+    out = {}
+    for name in dir(model):
+        if name.startswith(MODEL_ARRAYS):
+            value = getattr(model, name)
+            if isinstance(value, np.ndarray):
+                out[name] = value
+    return out
+
+
+def names(model: mujoco.MjModel, obj: mujoco.mjtObj, count: int) -> list[str]:
+    return [mujoco.mj_id2name(model, obj, i) for i in range(count)]
+
+
 def test_derivation_is_reproducible(tmp_path):
-    """derive_mjcf.py regenerates the shipped XML files byte for byte."""
-    subprocess.run([sys.executable, str(ASSETS / "derive_mjcf.py"), "--urdf", str(REFERENCE / "coman.urdf"),
-                    "--capsules", str(REFERENCE / "capsules"), "--out", str(tmp_path)],
+    """derive_mjcf.py regenerates, from the vendored source/, models equal to the shipped ones.
+
+    Compared compiled (MjModel arrays and names), not as text: the header names the MuJoCo
+    version that wrote a file, and the text layout of mj_saveLastXML is not part of the model.
+    """
+    source = ASSETS / "source"
+    assert (source / "coman.urdf").is_file() and (source / "LICENSE").is_file()
+    subprocess.run([sys.executable, str(ASSETS / "derive_mjcf.py"), "--out", str(tmp_path)],
                    check=True, capture_output=True)
     for name in ["model.xml", "model_point_feet.xml", *SCENES]:
-        assert filecmp.cmp(tmp_path / name, ASSETS / name, shallow=False), name
+        shipped = mujoco.MjModel.from_xml_path(str(ASSETS / name))
+        derived = mujoco.MjModel.from_xml_path(str(tmp_path / name))
+        for obj, count in ((mujoco.mjtObj.mjOBJ_BODY, "nbody"), (mujoco.mjtObj.mjOBJ_JOINT, "njnt"),
+                           (mujoco.mjtObj.mjOBJ_GEOM, "ngeom"), (mujoco.mjtObj.mjOBJ_SITE, "nsite"),
+                           (mujoco.mjtObj.mjOBJ_ACTUATOR, "nu")):
+            assert names(derived, obj, getattr(derived, count)) == names(shipped, obj, getattr(shipped, count)), \
+                (name, count)
+        a, b = model_arrays(shipped), model_arrays(derived)
+        assert a.keys() == b.keys()
+        for key in a:
+            assert a[key].shape == b[key].shape and np.allclose(a[key], b[key], rtol=1e-9, atol=1e-12), (name, key)
+        assert (derived.opt.timestep, derived.opt.integrator, derived.opt.cone) == \
+            (shipped.opt.timestep, shipped.opt.integrator, shipped.opt.cone)
+
+
+def test_derivation_detects_a_changed_model(tmp_path):
+    """The comparison above is not vacuous: a 1 g change of one link's mass is seen."""
+    shipped = mujoco.MjModel.from_xml_path(str(ASSETS / "model.xml"))
+    changed = mujoco.MjModel.from_xml_path(str(ASSETS / "model.xml"))
+    changed.body_mass[1] += 1e-3
+    a, b = model_arrays(shipped), model_arrays(changed)
+    assert [k for k in a if not np.allclose(a[k], b[k], rtol=1e-9, atol=1e-12)] == ["body_mass"]

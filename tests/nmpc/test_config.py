@@ -8,7 +8,7 @@ import pytest
 import yaml
 
 from nmpc import WEIGHT_NAMES, ConfigError, load_nmpc_config
-from nmpc.config import CONFIG_ROOT, parse_nmpc_config
+from nmpc.config import CONFIG_DIR, parse_nmpc_config
 
 # Table II of the paper, typed in from the PDF: (finite feet, point feet)
 TABLE_II = {
@@ -43,7 +43,7 @@ def test_paper_parameters():
 
 
 def _data(name="finite_feet"):
-    return yaml.safe_load((CONFIG_ROOT / "nmpc" / f"{name}.yaml").read_text())
+    return yaml.safe_load((CONFIG_DIR / f"{name}.yaml").read_text())
 
 
 @pytest.mark.parametrize("path,value,fragment", [

@@ -1,9 +1,10 @@
 """Derive the MuJoCo model of the COMAN humanoid from IIT's URDF (deterministic).
 
-    python ipf_env/assets/coman/derive_mjcf.py \
-        --urdf /work/shared/reference/coman/coman.urdf \
-        --capsules /work/shared/reference/coman/capsules \
-        --out ipf_env/assets/coman
+    python ipf_env/assets/coman/derive_mjcf.py [--urdf URDF] [--capsules DIR] [--out DIR]
+
+The inputs default to the vendored upstream files in ``source/`` beside this script
+(``source/coman.urdf``, ``source/capsules/``, BSD-3-Clause, see ``source/LICENSE``), the
+output to this folder.
 
 Writes model.xml (box feet), model_point_feet.xml (sphere feet), scene.xml,
 scene_point_feet.xml, scene_stairs.xml and scene_passage.xml.
@@ -132,7 +133,7 @@ def parse_origin(elem) -> tuple[np.ndarray, np.ndarray]:
 def scale_id(scale: str | None) -> str:
     """The key robot_capsule_generator uses for one (mesh, scale) pair."""
     s = [float(v) for v in (scale or "1 1 1").split()]
-    return "%.5f_%.5f_%.5f" % tuple(s)
+    return "_".join(f"{v:.5f}" for v in s)
 
 
 def load_capsules(folder: Path) -> dict[tuple[str, str], dict]:
@@ -473,11 +474,15 @@ def build_model(urdf: Path, capsules_dir: Path, feet: str, capsule_frame: str) -
     return finish_model(fused, feet)
 
 
+HERE = Path(__file__).resolve().parent
+SOURCE = HERE / "source"
+
+
 def main(argv=None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    parser.add_argument("--urdf", type=Path, required=True)
-    parser.add_argument("--capsules", type=Path, required=True)
-    parser.add_argument("--out", type=Path, required=True)
+    parser.add_argument("--urdf", type=Path, default=SOURCE / "coman.urdf", help="default: source/coman.urdf")
+    parser.add_argument("--capsules", type=Path, default=SOURCE / "capsules", help="default: source/capsules")
+    parser.add_argument("--out", type=Path, default=HERE, help="default: this folder")
     parser.add_argument("--capsule-frame", choices=["link", "mesh"], default="link",
                         help="frame of the .capsule poses (upstream: link frame)")
     args = parser.parse_args(argv)
