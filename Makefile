@@ -12,7 +12,7 @@ PIP_TOOLS := pip-tools==7.5.3
 LOCK_ARGS ?=
 export MUJOCO_GL ?= egl
 
-.PHONY: install lock lint test check-wheel run fig3 table1 bench clean
+.PHONY: install lock lint test test-fast check-wheel run fig3 table1 bench clean
 
 $(STAMP): $(LOCK)
 	rm -rf $(VENV)
@@ -51,6 +51,10 @@ run: $(STAMP)
 # The test suite: lint, then pytest (everything, slow tests included). What CI runs.
 test: lint
 	$(PY) -m pytest -q
+
+# The unit tier (no slow end-to-end tests): what to run while working.
+test-fast: $(STAMP)
+	$(PY) -m pytest -q -m "not slow"
 
 # A wheel of the project, installed alone (dependencies at the locked versions) into a fresh
 # venv outside the checkout, finds its shipped data: scenario, NMPC configs, MJCF, policies.

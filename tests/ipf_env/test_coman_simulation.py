@@ -29,13 +29,27 @@ def test_stepping_in_place_does_not_fall():
     assert np.all(np.isfinite(r.trajectory["com"]))
 
 
-def test_weight_shift_reaches_the_initial_dcm():
-    """After the double-support weight shift the CoM is over the first stance foot, at rest."""
+def test_weight_shift_ends_over_the_stance_sole_at_rest():
+    """After the 1.2 s double-support weight shift the CoM is above the first stance sole (the
+    URDF box: x in [-0.07, 0.13] m, |y| <= 0.05 m about the ankle), nearly at rest."""
     sim = ComanSimulation(short(2.0))
     st = sim.measured_state()
-    assert st.com[1] == pytest.approx(0.0726 - 0.145 / (1 + np.exp(sim.omega * 0.8)), abs=0.006)
-    assert np.linalg.norm(st.com_vel[:2]) < 0.05
+    rel = st.com[:2] - sim.support[:2]
+    assert -0.07 < rel[0] < 0.13 and abs(rel[1]) < 0.05
+    # nearly at rest: below 5 % of omega * w / 2 (0.33 m/s), the speed of a LIP released half a step
+    # width from its support (measured 2026-12-16: 0.009 m/s)
+    assert np.linalg.norm(st.com_vel[:2]) < 0.05 * sim.omega * 0.145 / 2
     assert sim.gait_time == pytest.approx(0.0) and sim.time == pytest.approx(1.2)
+
+
+@pytest.mark.xfail(strict=True, reason="servo tracking error: the weight shift ends with the CoM 4.8 mm outside its "
+                   "target, 0.7 mm beyond the ankle (measured 2026-12-16); the torque-level tracker is issue 12")
+def test_weight_shift_reaches_the_initial_dcm():
+    """The weight shift's target is the periodic gait's initial DCM at rest: y = 0.0726 - w / (1 + e^{omega T})
+    (3.6 mm inside the ankle); reached to 1 mm."""
+    sim = ComanSimulation(short(2.0))
+    st = sim.measured_state()
+    assert st.com[1] == pytest.approx(0.0726 - 0.145 / (1 + np.exp(sim.omega * 0.8)), abs=0.001)
 
 
 @pytest.mark.slow
@@ -111,7 +125,9 @@ def test_wbc_point_feet_steps_and_its_forces_match_mujoco():
             errs.append(sim.wbc.last_force - F)
     assert not sim.fell and sim.wbc.failures == 0
     rms = np.sqrt(np.mean(np.square(errs), axis=0)) / (sim.wbc.mass * 9.81)
-    assert len(errs) > 20 and rms[0] < 0.05 and rms[1] < 0.05 and rms[2] < 0.25
+    # the QP's contact model is rigid, MuJoCo's is soft (solref 0.02 s): the two agree to a few
+    # per cent of the weight on every axis (measured 2026-12-16: 0.3 / 0.1 / 1.5 %)
+    assert len(errs) > 20 and np.all(rms < 0.05)
 
 
 @pytest.mark.slow
@@ -197,3 +213,38 @@ def test_wbc_finite_feet_steps_with_the_cop_on_the_sole_where_planned():
             errs.append(sim.measured_cop() - sim.plan.cop[k, :2])
     assert not sim.fell and sim.wbc.failures == 0 and len(errs) > 10
     assert np.sqrt(np.mean(np.square(errs), axis=0)).max() < 0.03
+
+
+def test_fall_rule():
+    """Documented rule (coman_simulation): fallen when the pelvis is less than 0.25 m above the
+    support, the trunk tilts more than 0.7 rad, the whole-body CoM is more than 0.45 m from the
+    support horizontally, or the state is not finite. Checked on poses set by hand (MuJoCo's
+    kinematics give the CoM and the tilt)."""
+    import mujoco
+
+    sim = ComanSimulation(short(2.0), record=False)
+    m, d = sim.model, sim.data
+    q0 = d.qpos.copy()
+    support = np.asarray(sim._support, float)
+    root = sim.ix.root_body
+
+    def pose(dx=0.0, dy=0.0, pelvis_height=None, tilt=0.0):
+        d.qpos[:] = q0
+        d.qvel[:] = 0.0
+        if tilt:
+            mujoco.mju_axisAngle2Quat(d.qpos[3:7], np.array([1.0, 0.0, 0.0]), tilt)
+        mujoco.mj_forward(m, d)
+        off = d.subtree_com[root][:2] - support[:2]
+        d.qpos[0] += dx - off[0]
+        d.qpos[1] += dy - off[1]
+        if pelvis_height is not None:
+            d.qpos[2] += support[2] + pelvis_height - d.xpos[root, 2]
+        mujoco.mj_forward(m, d)
+        return sim._fallen()
+
+    assert not pose() and not pose(0.44) and not pose(0.0, -0.44) and not pose(0.3, 0.3)  # 0.42 m
+    assert pose(0.46) and pose(0.0, 0.46) and pose(0.33, -0.33)  # 0.467 m: the distance, not each axis
+    assert not pose(pelvis_height=0.26) and pose(pelvis_height=0.24)
+    assert not pose(tilt=0.69) and pose(tilt=0.71) and pose(tilt=-0.71)
+    d.qvel[0] = np.nan
+    assert sim._fallen()

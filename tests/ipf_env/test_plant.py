@@ -82,3 +82,73 @@ def test_hip_torque_acts_like_a_cop_shift():
     b.step(np.zeros(3), 50)
     np.testing.assert_allclose(a.state.com[:2], b.state.com[:2], atol=1e-12)
     assert a.state.angles[1] == pytest.approx(0.5 * ap * 0.05**2)
+
+
+def pendulum(x0: float, v0: float, fixed_point: float, omega: float, t: float) -> tuple[float, float]:
+    """xdd = omega^2 (x - fixed_point): the closed form over t seconds."""
+    ch, sh = math.cosh(omega * t), math.sinh(omega * t)
+    return fixed_point + (x0 - fixed_point) * ch + v0 * sh / omega, (x0 - fixed_point) * omega * sh + v0 * ch
+
+
+def test_clamped_cop_path_is_the_pendulum_about_the_sole_edge():
+    """Over one 0.2 s interval with a CoP asked far outside the sole, the CoM follows the LIP about
+    the sole's edge (x 0.13 m, y -0.05 m), not about the asked CoP."""
+    h0, n = 0.4668, 200
+    x0, v0 = np.array([0.02, 0.01]), np.array([0.1, -0.05])
+    asked = np.array([0.5, -0.3])
+    plant = make_plant("ipf", asked, np.zeros(5), n, [*x0, h0], [*v0, 0.0])
+    cop = plant.step(np.zeros(3), n)
+    np.testing.assert_allclose(cop, [0.13, -0.05])
+    omega, t = math.sqrt(MODEL.gravity / h0), n * plant.h
+    for axis, edge in ((0, 0.13), (1, -0.05)):
+        x, v = pendulum(x0[axis], v0[axis], edge, omega, t)
+        assert plant.state.com[axis] == pytest.approx(x, rel=1e-9)
+        assert plant.state.com_vel[axis] == pytest.approx(v, rel=1e-9)
+        unclamped, _ = pendulum(x0[axis], v0[axis], asked[axis], omega, t)
+        assert abs(unclamped - x) > 0.05  # the check can tell the two apart
+
+
+@pytest.mark.parametrize("mode", ["ipf", "ipf_ideal"])
+def test_push_path_is_the_closed_form(mode):
+    """A constant push on both plants over one 0.1 s interval, CoP held at the ankle.
+
+    ipf: xdd = omega^2 (x - p) + F / m, a pendulum about p - F / (m omega^2);
+    ipf_ideal: the planned acceleration (0 here) plus F / m, a parabola.
+    """
+    h0, n = 0.4668, 100
+    x0, v0 = np.array([0.01, -0.02]), np.array([0.05, 0.1])
+    force = np.array([180.0, -100.0, 0.0])
+    plant = make_plant(mode, [0.0, 0.0], np.zeros(5), n, [*x0, h0], [*v0, 0.0])
+    plant.step(force, n)
+    omega, t, m = math.sqrt(MODEL.gravity / h0), n * plant.h, MODEL.mass
+    for axis in (0, 1):
+        if mode == "ipf":
+            x, v = pendulum(x0[axis], v0[axis], -force[axis] / (m * omega**2), omega, t)
+        else:
+            x, v = x0[axis] + v0[axis] * t + 0.5 * force[axis] / m * t * t, v0[axis] + force[axis] / m * t
+        assert plant.state.com[axis] == pytest.approx(x, rel=1e-9)
+        assert plant.state.com_vel[axis] == pytest.approx(v, rel=1e-9)
+    assert plant.state.com[2] == pytest.approx(h0)
+
+
+def placed(mode: str, offset, height: float = 0.4668, vel=(0.0, 0.0, 0.0)) -> IPFPlant:
+    """A plant whose CoM is ``offset`` (x, y) from a support at (1, 2, 0.3)."""
+    plant = IPFPlant(MODEL, PlantConfig(), mode, (-0.07, 0.13), (-0.05, 0.05))
+    plant.reset([1.0 + offset[0], 2.0 + offset[1], 0.3 + height], vel, [1.0, 2.0, 0.3])
+    return plant
+
+
+@pytest.mark.parametrize("mode", ["ipf", "ipf_ideal"])
+def test_fall_rule(mode):
+    """Documented rule (PlantConfig): fallen when the CoM is more than 0.35 m from the support
+    horizontally (Euclidean), less than 0.25 m above it, or not finite."""
+    assert not placed(mode, (0.34, 0.0)).fallen()
+    assert placed(mode, (0.36, 0.0)).fallen()
+    assert not placed(mode, (0.0, -0.34)).fallen()
+    assert placed(mode, (0.0, -0.36)).fallen()
+    assert placed(mode, (0.25, 0.25)).fallen()  # 0.354 m: the distance, not each axis
+    assert not placed(mode, (0.24, -0.24)).fallen()  # 0.339 m
+    assert not placed(mode, (0.0, 0.0), height=0.26).fallen()
+    assert placed(mode, (0.0, 0.0), height=0.24).fallen()
+    assert placed(mode, (float("nan"), 0.0)).fallen()
+    assert placed(mode, (0.0, 0.0), vel=(0.0, float("inf"), 0.0)).fallen()

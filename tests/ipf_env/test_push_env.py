@@ -45,39 +45,71 @@ def test_make_without_import():
     assert env.spec.max_episode_steps == 120
 
 
-@pytest.mark.parametrize("env_id", FAST_IDS)
-def test_reset_seed_reproduces_episode(env_id):
-    """reset(seed=s) twice with the same actions gives identical observations, rewards and pushes."""
-    env = gym.make(env_id)
-    rng = np.random.default_rng(0)
-    actions = rng.uniform(-1, 1, size=(40, env.action_space.shape[0])).astype(np.float32)
-    runs = []
-    for _ in range(2):
-        obs, info = env.reset(seed=7)
-        traj = [obs]
-        pushes = info["pushes"]
-        for a in actions:
-            obs, r, term, trunc, info = env.step(a)
-            traj.append(np.append(obs, r))
-            if term or trunc:
-                break
-        runs.append((np.concatenate(traj), pushes))
-    np.testing.assert_array_equal(runs[0][0], runs[1][0])
-    assert runs[0][1] == runs[1][1]
-    obs_other, info_other = env.reset(seed=8)
-    assert info_other["pushes"] != runs[0][1]
-
-
-def test_reward_terms_sum_to_reward():
-    """info['reward_<term>'] sums to the reward at every step, including the falling one."""
-    env = gym.make("ipf_env/IPFPush-v0", pushes=[{"time": 0.5, "duration": 0.2, "force": [400.0, 0.0, 0.0]}])
-    env.reset(seed=0)
-    for _ in range(120):
-        _, r, term, trunc, info = env.step(env.action_space.sample())
-        assert r == pytest.approx(sum(v for k, v in info.items() if k.startswith("reward_")))
+def run_episode(env, seed: int, actions: np.ndarray):
+    obs, info = env.reset(seed=seed)
+    traj, pushes = [obs], info["pushes"]
+    for a in actions:
+        obs, r, term, trunc, info = env.step(a)
+        traj.append(np.append(obs, r))
         if term or trunc:
             break
-    assert term and info["fallen"] and not info["is_success"] and info["reward_fall"] < 0
+    return np.concatenate(traj), pushes, info
+
+
+@pytest.mark.parametrize("env_id", FAST_IDS)
+def test_reset_seed_reproduces_episode(env_id):
+    """Two fresh instances, reset(seed=7), the same actions: identical observations, rewards and
+    pushes over the whole episode, through its (randomly drawn) push; and the same instance
+    again after another episode. Another seed draws another push."""
+    # onsets early enough that the episode reaches the push (the point-foot IPF with Table II
+    # falls by itself at about 2.2 s; the robot's clock starts at 1.2 s, after its weight shift)
+    onsets = (0.6, 1.0) if "PointFeet" in env_id else (1.5, 2.0)
+    a, b = gym.make(env_id, push_onset_range=onsets), gym.make(env_id, push_onset_range=onsets)
+    rng = np.random.default_rng(0)
+    actions = rng.uniform(-0.3, 0.3, size=(120, a.action_space.shape[0])).astype(np.float32)
+    first = run_episode(a, 7, actions)
+    (push,) = first[1]
+    assert first[2]["time"] > push["time"] + push["duration"]  # the episode went through the push
+    assert np.linalg.norm(push["force"]) > 0
+    other = run_episode(a, 8, actions)
+    assert other[1] != first[1]
+    for again in (run_episode(b, 7, actions), run_episode(a, 7, actions)):
+        np.testing.assert_array_equal(again[0], first[0])
+        assert again[1] == first[1]
+
+
+def test_reward_terms_are_recomputed_from_the_state():
+    """Each reward term recomputed from the plant state, the action and the documented rule, with
+    distinct weights so that a term computed with the wrong weight or quantity shows; the terms
+    sum to the reward, the falling step included."""
+    weights = dict(alive_bonus=1.3, velocity_weight=0.7, upright_weight=2.1, action_weight=0.37, fall_penalty=55.0)
+    env = gym.make("ipf_env/IPFPush-v0", walking=True, step_length=0.15, step_duration=0.8,
+                   pushes=[{"time": 1.5, "duration": 0.2, "force": [0.0, 500.0, 0.0]}], **weights)
+    env.reset(seed=0)
+    sim = env.unwrapped.sim
+    rng = np.random.default_rng(2)
+    v_ref = np.array([0.15 / 0.8, 0.0])
+    for _ in range(120):
+        a = rng.uniform(-0.5, 0.5, 5).astype(np.float32)
+        _, r, term, trunc, info = env.step(a)
+        st = sim.plant_state()
+        off = st.com - sim.support
+        fell = bool(np.hypot(off[0], off[1]) > 0.35 or off[2] < 0.25 or not np.all(np.isfinite(st.com)))
+        expected = {
+            "alive": 0.0 if fell else 1.3,
+            "velocity": -0.7 * float(np.sum((st.com_vel[:2] - v_ref) ** 2)),
+            "upright": -2.1 * float(np.sum(st.angles ** 2)),
+            "action": -0.37 * float(np.mean(a.astype(float) ** 2)),
+            "fall": -55.0 if fell else 0.0,
+        }
+        for k, v in expected.items():
+            assert info[f"reward_{k}"] == pytest.approx(v, rel=1e-9, abs=1e-12), k
+        assert r == pytest.approx(sum(expected.values()), rel=1e-12)
+        assert info["fallen"] == fell == term
+        if term or trunc:
+            break
+    assert term and not info["is_success"] and info["reward_fall"] == -55.0
+    assert expected["velocity"] < 0 and expected["upright"] < 0
     assert "solve_time_ms" in info
 
 
@@ -128,15 +160,21 @@ def test_soak_random_and_extreme_actions(env_id):
     assert n_episodes >= 5
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("env_id", FAST_IDS)
 def test_ppo_smoke(env_id):
-    """SB3 PPO learns for 256 steps on the environment."""
+    """SB3 PPO collects 256 steps on the environment and updates its policy from them."""
+    import torch
     from stable_baselines3 import PPO
 
     model = PPO("MlpPolicy", gym.make(env_id), n_steps=64, batch_size=32, n_epochs=1, seed=0, device="cpu")
+    before = [p.detach().clone() for p in model.policy.parameters()]
     model.learn(total_timesteps=256)
+    assert model.num_timesteps == 256
+    assert any(not torch.equal(a, b) for a, b in zip(before, model.policy.parameters()))  # it did update
 
 
+@pytest.mark.slow
 def test_vector_envs():
     """gym.make_vec and SB3's SubprocVecEnv both run the environment."""
     from stable_baselines3.common.env_util import make_vec_env
@@ -171,6 +209,7 @@ def test_bad_kwargs_name_the_field(kwargs, fragment):
         gym.make(env_id, **kwargs)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("env_id", ["ipf_env/IPFPush-v0", "ipf_env/ComanPush-v0"])
 def test_rgb_render_and_record_video(tmp_path, env_id):
     """render_mode='rgb_array' returns frames, and Gymnasium's RecordVideo writes an MP4."""

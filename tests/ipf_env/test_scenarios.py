@@ -28,13 +28,15 @@ def test_fig3_ideal_reproduces_the_paper(fig3_ideal):
 
 
 def test_fig3_uses_hip_and_height_during_the_push(fig3_ideal):
-    """Body rotation and height variation are recruited by the push and not before it."""
+    """Body rotation and height variation are recruited by the push and not before it: the pitch
+    reaches its bound (the hip strategy saturates) during the push and stays below 1 % of it before."""
     tr = fig3_ideal.trajectory
     t = tr["t"]
     before = t < 2.0
     during = (t >= 2.0) & (t < 3.0)
+    bound = np.degrees(load_scenario("fig3_finite_feet").nmpc_config().limits.pitch.high)
     pitch = np.degrees(np.abs(tr["angles"][:, 1]))
-    assert pitch[before].max() < 0.5 and pitch[during].max() > 3.0
+    assert pitch[before].max() < 0.01 * bound and pitch[during].max() > bound - 0.01
     dz = tr["com"][:, 2] - tr["com_ref"][:, 2]
     assert np.abs(dz[during]).max() > 2 * np.abs(dz[(t > 1.7) & (t < 2.0)]).max()
 

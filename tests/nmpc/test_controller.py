@@ -6,7 +6,6 @@ import numpy as np
 import pytest
 
 from nmpc import NMPC, InvalidStateError, IPFState
-from nmpc.model import cop_from_motion
 from tests.conftest import initial_state
 
 
@@ -32,10 +31,21 @@ def test_plan_contents(finite_config, walking_gait):
     assert plan.dcm_offset.shape == (2,)
     assert plan.qp_status in ("converged", "max_iterations") and not plan.fallback
     assert plan.X.shape == (5 * n_h + 3 * n_f + 4,)
+    # eq. 1 written out, on the motion recursed from the plan's inputs with eq. 2 (not the
+    # prediction matrices): the CoP of interval i from the state at its start and its input
     m = finite_config.model
-    cop0 = cop_from_motion(st.com, plan.com_acc[0], plan.angle_acc[0], support[2], m.mass, m.gravity,
-                           (m.inertia_x, m.inertia_y))
-    np.testing.assert_allclose(plan.cop[0], cop0)
+    dt = finite_config.horizon.dt
+    u = plan.X[: 5 * n_h].reshape(5, n_h).T  # (N_h, 5): cdd_x, cdd_y, cdd_z, thdd_r, thdd_p
+    c, v = st.com.copy(), st.com_vel.copy()
+    for i in range(n_h):
+        ax, ay, az, ar, ap = u[i]
+        d = plan.cop_support[i]
+        gz = m.gravity + az
+        px = c[0] - (c[2] - d[2]) * ax / gz - m.inertia_y * ap / (m.mass * gz)
+        py = c[1] - (c[2] - d[2]) * ay / gz + m.inertia_x * ar / (m.mass * gz)
+        np.testing.assert_allclose(plan.cop[i], [px, py], atol=1e-12, err_msg=f"interval {i}")
+        c, v = c + v * dt + 0.5 * u[i, :3] * dt * dt, v + u[i, :3] * dt
+    np.testing.assert_allclose(plan.cop_support[0], support)
     # the planned CoP lies in the soft box widened by the slacks
     rel = plan.cop - plan.cop_support[:, :2]
     assert np.all(rel[:, 0] <= 0.07 + plan.slacks[1] + 1e-6)
@@ -59,10 +69,28 @@ def test_infeasible_qp_falls_back(finite_config, walking_gait):
 
 
 def test_weights_change_keeps_warm_start(finite_config, walking_gait):
-    """set_weights changes the cost without losing the previous plan."""
+    """set_weights changes the Hessian by exactly the weight change of eq. 4 and the next plan with
+    it, and keeps the previous plan as the warm start."""
+    from nmpc.mpc_problem import DecisionLayout
+
     ctl = NMPC(finite_config, walking_gait)
     st, support = initial_state(finite_config, walking_gait)
     ctl.solve(st, ctl.gait_state(0.0, support, 0), 0.0)
-    ctl.set_weights(finite_config.weights.scaled({"lambda_xi": 10.0}))
-    assert ctl.previous is not None
-    assert ctl.config.weights.lambda_xi == 5e9
+    previous, H0 = ctl.previous, ctl.H.copy()
+    w0 = finite_config.weights
+    ctl.set_weights(w0.scaled({"lambda_xi": 10.0, "gamma_cx": 100.0}))
+    assert ctl.previous is previous
+    assert ctl.config.weights.lambda_xi == pytest.approx(10 * w0.lambda_xi)
+    lay = DecisionLayout(10, 2)
+    dH = ctl.H - H0
+    expected = np.zeros_like(dH)
+    expected[lay.acc(0), lay.acc(0)] = 99 * w0.gamma_cx * np.eye(10)  # gamma/2 |cdd_x|^2: gamma I in H
+    expected[lay.slack, lay.slack] = 9 * w0.lambda_xi * np.eye(4)
+    np.testing.assert_allclose(dH, expected, rtol=1e-12, atol=1e-9 * np.abs(H0).max())
+    # the plan changes: a heavier x-acceleration weight gives smaller x accelerations
+    gs = ctl.gait_state(0.05, support, 0)
+    new = ctl.solve(st, gs, 0.05)
+    old_ctl = NMPC(finite_config, walking_gait)
+    old_ctl.solve(st, old_ctl.gait_state(0.0, support, 0), 0.0)
+    old = old_ctl.solve(st, old_ctl.gait_state(0.05, support, 0), 0.05)
+    assert np.abs(new.com_acc[:, 0]).sum() < np.abs(old.com_acc[:, 0]).sum()

@@ -124,3 +124,70 @@ def test_dcm_margin_shrinks_the_bounds_and_is_validated():
     cfg = cfg.model_copy(update={"limits": cfg.limits.model_copy(update={"dcm_margin_y": 0.1})})
     with pytest.raises(ConfigError, match="dcm_margin_y"):
         NMPC(cfg, GaitConfig(step_duration=T), 0.05)
+
+
+def lip_closed_form(y: float, v: float, p: float, T: float) -> tuple[float, float]:
+    """The LIP about p after T seconds (closed form, independent of the controller's code)."""
+    ch, sh = math.cosh(OMEGA * T), math.sinh(OMEGA * T)
+    return p + (y - p) * ch + v * sh / OMEGA, (y - p) * OMEGA * sh + v * ch
+
+
+def viable(b0: float, side: int, step: tuple[float, float], T: float, lateral: bool, n: int = 30) -> bool:
+    """Whether a DCM offset ``b0`` at the end of a step of stance ``side`` can be kept bounded.
+
+    The robot lands on the next foot (at 0, the DCM ``b0`` away, at rest on it) and keeps
+    stepping with steps inside ``step`` (lateral: the width towards the other side; sagittal:
+    the length), each chosen greedily to bring the next offset closest to the nominal one. For
+    an expanding 1-D system with an interval of inputs, greedy-towards-an-interior-point keeps
+    every viable state viable, so this decides viability exactly (up to the ``n`` steps).
+    """
+    E = math.exp(OMEGA * T)
+    y, v, foot = b0, 0.0, 0.0
+    side = -side  # now standing on the next foot
+    for _ in range(n):
+        y, v = lip_closed_form(y, v, foot, T)
+        dcm = y + v / OMEGA
+        if lateral:  # next foot at foot - side * w; nominal offset side * w0 / (1 + E)
+            target = side * 0.145 / (1 + E)
+            w = min(max(side * (target - (dcm - foot)), step[0]), step[1])
+            foot = foot - side * w
+        else:  # next foot at foot + s; nominal offset 0.15 / (E - 1)
+            target = 0.15 / (E - 1)
+            s = min(max((dcm - foot) - target, step[0]), step[1])
+            foot = foot + s
+        side = -side
+        if abs(dcm - foot) > 1.0:
+            return False
+    return True
+
+
+def viability_edge(inside: float, outside: float, *args) -> float:
+    """Bisection between a viable and a non-viable offset, to 1e-10 m."""
+    assert viable(inside, *args) and not viable(outside, *args)
+    while abs(outside - inside) > 1e-10:
+        mid = 0.5 * (inside + outside)
+        inside, outside = (mid, outside) if viable(mid, *args) else (inside, mid)
+    return 0.5 * (inside + outside)
+
+
+@pytest.mark.parametrize("T", [0.8, 0.3])
+@pytest.mark.parametrize("side", [1, -1])
+def test_lateral_bounds_are_the_exact_viability_limits(T, side):
+    """Both lateral bounds (eq. 10-11 for the alternating gait) equal the edges of the viable set."""
+    width = (0.11, 0.3452)
+    lo, hi = dcm_offset_bounds_y(width, OMEGA, T, side)
+    nominal = side * 0.145 / (1 + math.exp(OMEGA * T))
+    assert viability_edge(nominal, hi + 0.5, side, width, T, True) == pytest.approx(hi, abs=1e-8)
+    assert viability_edge(nominal, lo - 0.5, side, width, T, True) == pytest.approx(lo, abs=1e-8)
+
+
+@pytest.mark.parametrize("T", [0.8, 0.3])
+def test_sagittal_bounds_are_the_exact_viability_limits(T):
+    """Eq. 11: b = s / (e^{omega T} - 1) at the shortest and the longest step, exactly."""
+    step = (-0.2, 0.3)
+    lo, hi = dcm_offset_bounds_x(step, OMEGA, T)
+    E = math.exp(OMEGA * T)
+    assert (lo, hi) == pytest.approx((step[0] / (E - 1), step[1] / (E - 1)), abs=1e-15)
+    nominal = 0.15 / (E - 1)
+    assert viability_edge(nominal, hi + 0.5, 1, step, T, False) == pytest.approx(hi, abs=1e-8)
+    assert viability_edge(nominal, lo - 0.5, 1, step, T, False) == pytest.approx(lo, abs=1e-8)
