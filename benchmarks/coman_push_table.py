@@ -29,10 +29,10 @@ from pathlib import Path
 import numpy as np
 from tqdm.auto import tqdm
 
-from ipf_env.coman_simulation import ComanSimulation
-from ipf_env.ipf_simulation import IPFSimulation
-from ipf_env.pushes import Push
-from ipf_env.scenario_config import load_scenario
+from ipf_env.coman.simulation import ComanSimulation
+from ipf_env.ipf.simulation import IPFSimulation
+from ipf_env.scenarios.config import load_scenario
+from ipf_env.scenarios.pushes import Push
 
 CONFIGS = {"ablation_ankle": "ankle", "ablation_ankle_hip": "ankle + hip", "finite_feet": "ankle + hip + stepping + height"}
 PAPER_N = {"ablation_ankle": 100, "ablation_ankle_hip": 125, "finite_feet": 155}

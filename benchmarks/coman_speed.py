@@ -18,8 +18,8 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")
 
 import mujoco  # noqa: E402
 
-import ipf_env.coman_simulation as coman_simulation  # noqa: E402
-from ipf_env.scenario_config import load_scenario  # noqa: E402
+import ipf_env.coman.simulation as coman_simulation  # noqa: E402
+from ipf_env.scenarios.config import load_scenario  # noqa: E402
 
 
 class _TimedMujoco:

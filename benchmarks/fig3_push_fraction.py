@@ -17,9 +17,9 @@ from pathlib import Path
 
 from tqdm.auto import tqdm
 
-from ipf_env.ipf_simulation import run_ipf
-from ipf_env.pushes import Push
-from ipf_env.scenario_config import load_scenario
+from ipf_env.ipf.simulation import run_ipf
+from ipf_env.scenarios.config import load_scenario
+from ipf_env.scenarios.pushes import Push
 
 VARIANTS = {
     "paper (N_s=3, min rule, replan 0.1 s)": ({"max_iterations": 3, "termination": "min"}, 0.1),

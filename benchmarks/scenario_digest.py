@@ -24,8 +24,8 @@ WALL_CLOCK = {"solve_time_ms"}
 
 
 def digest(name: str, plant: str) -> dict:
-    from ipf_env.runner import run_scenario
-    from ipf_env.scenario_config import load_scenario
+    from ipf_env.scenarios.config import load_scenario
+    from ipf_env.scenarios.runner import run_scenario
 
     result = run_scenario(load_scenario(name), plant)
     summary = {k: v for k, v in result.summary.items() if k not in WALL_CLOCK}
@@ -35,7 +35,7 @@ def digest(name: str, plant: str) -> dict:
 
 
 def shipped() -> list[tuple[str, str]]:
-    from ipf_env.scenario_config import SCENARIO_DIR, load_scenario
+    from ipf_env.scenarios.config import SCENARIO_DIR, load_scenario
 
     runs = []
     for path in sorted(SCENARIO_DIR.glob("*.yaml")):

@@ -8,18 +8,18 @@ if "MUJOCO_GL" not in os.environ and not os.environ.get("DISPLAY"):
 
 from gymnasium.envs.registration import register, registry  # noqa: E402
 
-from .pushes import Push  # noqa: E402
-from .scenario_config import Scenario, load_scenario  # noqa: E402
+from ipf_env.scenarios.config import Scenario, load_scenario  # noqa: E402
+from ipf_env.scenarios.pushes import Push  # noqa: E402
 
 __all__ = ["Push", "Scenario", "load_scenario", "ENV_IDS"]
-__version__ = "0.1.0"
+__version__ = "0.2.0"
 
 #: Registered environment ids (episodes of 6 s at the default 20 Hz replanning).
 ENV_IDS = {
-    "ipf_env/IPFPush-v0": ("ipf_env.push_env:IPFPushEnv", {}),
+    "ipf_env/IPFPush-v0": ("ipf_env.envs.push_recovery:IPFPushEnv", {}),
     # point feet need larger weight changes (the shipped schedulers use 10^[-2, 2])
-    "ipf_env/IPFPushPointFeet-v0": ("ipf_env.push_env:IPFPushEnv", {"feet": "point", "log_range": 2.0}),
-    "ipf_env/ComanPush-v0": ("ipf_env.push_env:ComanPushEnv", {}),
+    "ipf_env/IPFPushPointFeet-v0": ("ipf_env.envs.push_recovery:IPFPushEnv", {"feet": "point", "log_range": 2.0}),
+    "ipf_env/ComanPush-v0": ("ipf_env.envs.push_recovery:ComanPushEnv", {}),
 }
 for _id, (_entry, _kwargs) in ENV_IDS.items():
     if _id not in registry:

@@ -76,6 +76,36 @@ class DecisionLayout:
 
 
 @dataclass(frozen=True)
+class ConstraintRows:
+    """Index map of the linear constraint rows, by block (as :class:`DecisionLayout` for the
+    variables): ``height`` (CoM height band, one row per sample), ``roll`` and ``pitch`` (body
+    angles at the end and the middle of each interval), ``dcm_x`` and ``dcm_y`` (eq. 10-11),
+    ``step_x`` and ``step_y`` (foothold limits, one row per foothold)."""
+
+    blocks: tuple[tuple[str, slice], ...]
+
+    @classmethod
+    def from_names(cls, names: tuple[str, ...]) -> ConstraintRows:
+        """Blocks from row names ``block[index]``: consecutive rows of one block."""
+        blocks: list[tuple[str, slice]] = []
+        for i, name in enumerate(names):
+            block = name.split("[")[0]
+            if blocks and blocks[-1][0] == block:
+                blocks[-1] = (block, slice(blocks[-1][1].start, i + 1))
+            else:
+                if any(b == block for b, _ in blocks):
+                    raise ValueError(f"constraint block {block!r} is not contiguous")
+                blocks.append((block, slice(i, i + 1)))
+        return cls(tuple(blocks))
+
+    def __getitem__(self, block: str) -> slice:
+        for name, rows in self.blocks:
+            if name == block:
+                return rows
+        raise KeyError(f"no constraint block {block!r}; blocks: {[b for b, _ in self.blocks]}")
+
+
+@dataclass(frozen=True)
 class CopConstraints:
     """The 4 N_h bilinear CoP constraints ``q(X) <= 0`` (see module docstring)."""
 
@@ -137,6 +167,7 @@ class ProblemStructure:
     lin_channel: np.ndarray  # (n_lin,) channel index of that state coefficient (-1: none)
     lin_bounds: np.ndarray  # (n_lin, 2) structural bounds (before state / refs)
     lin_names: tuple[str, ...]
+    rows: ConstraintRows  # the blocks of A_lin by name
     cop_X: tuple[np.ndarray, ...]  # LA, BA, CA, EA, FA
     cop_sign: np.ndarray
     acc_lb: np.ndarray  # (N_t,) structural lower bounds
@@ -296,7 +327,7 @@ def build_structure(config: NMPCConfig, gait: GaitConfig, time_remaining: float,
         steps_start=steps_start, steps_end=steps_end, E_start=E_start, e_start=e_start,
         E_end=E_end, e_end=e_end, dcm_rows=(ps, pu, vs, vu), A_lin=A_lin,
         lin_state_x=np.array(state_x), lin_channel=np.array(channel), lin_bounds=np.array(bounds),
-        lin_names=tuple(names), cop_X=(LA, BA, CA, EA, FA), cop_sign=sign, acc_lb=lb, acc_ub=ub,
+        lin_names=tuple(names), rows=ConstraintRows.from_names(tuple(names)), cop_X=(LA, BA, CA, EA, FA), cop_sign=sign, acc_lb=lb, acc_ub=ub,
         pinned=pinned,
     )
 
@@ -420,12 +451,13 @@ def build_problem(config: NMPCConfig, gait: GaitConfig, structure: ProblemStruct
     state_term = np.where(ch >= 0, np.einsum("ij,ji->i", structure.lin_state_x, xhat[:, np.maximum(ch, 0)]), 0.0)
     lo = structure.lin_bounds[:, 0] - state_term
     hi = structure.lin_bounds[:, 1] - state_term
-    lo[:n_h] += z_ref  # height band around the reference
-    hi[:n_h] += z_ref
-    i_sx = 5 * n_h + 2
+    rows = structure.rows
+    lo[rows["height"]] += z_ref  # height band around the reference
+    hi[rows["height"]] += z_ref
+    i_sx = rows["step_x"].start
     lo[i_sx] += support[0]  # first foothold relative to the support
     hi[i_sx] += support[0]
-    i_sy = i_sx + n_f
+    i_sy = rows["step_y"].start
     lo[i_sy] -= gs.side * support[1]
     hi[i_sy] -= gs.side * support[1]
 
@@ -461,7 +493,7 @@ def build_problem(config: NMPCConfig, gait: GaitConfig, structure: ProblemStruct
     LA, BA, CA, EA, FA = structure.cop_X
     cop = CopConstraints(LA, l0, BA, b0, CA, c0, EA, FA, structure.cop_sign)
 
-    dcm_bounds = np.array([structure.lin_bounds[5 * n_h], structure.lin_bounds[5 * n_h + 1]])
+    dcm_bounds = np.array([structure.lin_bounds[rows["dcm_x"].start], structure.lin_bounds[rows["dcm_y"].start]])
     return MPCProblem(
         config=config, structure=structure, state=state, gait_state=gs, H=H, g=g,
         lin_lo=lo, lin_hi=hi, lb=lb, ub=ub, cop=cop, com_ref=com_ref, foothold_refs=fh_ref,

@@ -1,4 +1,4 @@
-"""What one NMPC solve returns (DESIGN.md section 3)."""
+"""What one NMPC solve returns (docs/nmpc.md)."""
 
 from __future__ import annotations
 

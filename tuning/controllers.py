@@ -1,7 +1,7 @@
 """Weight-scheduling controllers: hand-tuned (action 0), a constant vector, or an SB3 policy.
 
 Every controller maps an observation to an action of the environment (log-weight
-adjustments, DESIGN.md section 6), so every tool treats them alike.
+adjustments, docs/envs.md), so every tool treats them alike.
 """
 
 from __future__ import annotations

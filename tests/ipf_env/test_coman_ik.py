@@ -6,9 +6,9 @@ import mujoco
 import numpy as np
 import pytest
 
-from ipf_env.coman_ik import leg_ik, waist_angles
-from ipf_env.coman_model import index_model, scene_path
-from ipf_env.coman_tracking import quintic_step, swing_height
+from ipf_env.coman.ik import leg_ik, waist_angles
+from ipf_env.coman.model import index_model, scene_path
+from ipf_env.coman.tracking import quintic_step, swing_height
 
 
 @pytest.fixture(scope="module")

@@ -1,4 +1,4 @@
-"""The MuJoCo COMAN model derived from IIT's URDF (ipf_env/assets/coman)."""
+"""The MuJoCo COMAN model derived from IIT's URDF (ipf_env/coman/assets)."""
 
 from __future__ import annotations
 
@@ -10,7 +10,7 @@ import mujoco
 import numpy as np
 import pytest
 
-ASSETS = Path(__file__).resolve().parents[2] / "ipf_env" / "assets" / "coman"
+ASSETS = Path(__file__).resolve().parents[2] / "ipf_env" / "coman" / "assets"
 SCENES = ["scene.xml", "scene_point_feet.xml", "scene_stairs.xml", "scene_passage.xml"]
 WRISTS = ("ForearmPlate", "Wrj1", "Wrj2")
 HOME_PELVIS = 0.4668

@@ -7,9 +7,9 @@ import functools
 import numpy as np
 import pytest
 
-from ipf_env.coman_simulation import ComanSimulation, run_coman
-from ipf_env.pushes import Push
-from ipf_env.scenario_config import load_scenario, parse_scenario
+from ipf_env.coman.simulation import ComanSimulation, run_coman
+from ipf_env.scenarios.config import load_scenario, parse_scenario
+from ipf_env.scenarios.pushes import Push
 
 
 def short(duration, pushes=(), **gait):

@@ -8,7 +8,7 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from ipf_env.plant import IPFPlant, PlantConfig
+from ipf_env.ipf.plant import IPFPlant, PlantConfig
 from nmpc.config import ModelConfig
 
 MODEL = ModelConfig()

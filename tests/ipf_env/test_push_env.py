@@ -8,8 +8,8 @@ import gymnasium as gym
 import numpy as np
 import pytest
 
-from ipf_env.push_env import PushEnvConfig
-from ipf_env.pushes import Push
+from ipf_env.envs.push_recovery import PushEnvConfig
+from ipf_env.scenarios.pushes import Push
 from nmpc.exceptions import ConfigError
 
 FAST_IDS = ["ipf_env/IPFPush-v0", "ipf_env/IPFPushPointFeet-v0", "ipf_env/ComanPush-v0"]
@@ -116,7 +116,7 @@ def test_reward_terms_are_recomputed_from_the_state():
 @pytest.mark.parametrize("env_id,plant", [("ipf_env/IPFPush-v0", "ipf"), ("ipf_env/ComanPush-v0", "coman")])
 def test_action_zero_is_the_scenario_runner(env_id, plant):
     """Action 0 reproduces the scenario runner (hand-tuned Table II) for the same pushes."""
-    from ipf_env.runner import run_scenario
+    from ipf_env.scenarios.runner import run_scenario
 
     push = {"time": 1.9, "duration": 0.1, "force": [90.0, 40.0, 0.0]}
     env = gym.make(env_id, pushes=[push])

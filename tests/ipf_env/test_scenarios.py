@@ -7,9 +7,9 @@ import json
 import numpy as np
 import pytest
 
-from ipf_env.ipf_simulation import run_ipf
-from ipf_env.scenario_config import load_scenario, parse_scenario
-from ipf_env.scenarios import main as scenarios_main
+from ipf_env.ipf.simulation import run_ipf
+from ipf_env.scenarios.cli import main as scenarios_main
+from ipf_env.scenarios.config import load_scenario, parse_scenario
 from nmpc.exceptions import ConfigError
 
 
@@ -59,7 +59,7 @@ def test_fig4_soft_walks_and_hard_fails():
 
 
 def test_cli_writes_the_contract(tmp_path):
-    """summary.json has DESIGN.md's keys; trajectory.npz the series at >= 100 Hz; plot.png exists."""
+    """summary.json has the documented keys (docs/design.md); trajectory.npz the series at >= 100 Hz; plot.png exists."""
     path = tmp_path / "short.yaml"
     path.write_text(
         "nmpc: finite_feet\nplant: ipf\nduration: 1.0\n"

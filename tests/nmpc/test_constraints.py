@@ -123,3 +123,30 @@ def test_angle_rows_bound_midpoints(finite_config, walking_gait):
     b = problem.structure.lin_bounds
     first_roll = names.index("roll[0]")
     assert tuple(b[first_roll]) == (lim.roll.low, lim.roll.high)  # left stance
+
+
+def test_constraint_rows_are_named_blocks(finite_config, walking_gait):
+    """The linear rows come in named, contiguous blocks covering A_lin; each block's rows act on
+    the variables its name says (a reordering of rows cannot go unnoticed by build_problem)."""
+    _, problem = problem_at(finite_config, walking_gait, 0.3)
+    st, lay = problem.structure, problem.layout
+    rows = st.rows
+    names = [b for b, _ in rows.blocks]
+    assert names == ["height", "roll", "pitch", "dcm_x", "dcm_y", "step_x", "step_y"]
+    assert sum(r.stop - r.start for _, r in rows.blocks) == st.A_lin.shape[0]
+    n_h, n_f = lay.n_h, lay.n_f
+    sizes = {"height": n_h, "roll": 2 * n_h, "pitch": 2 * n_h, "dcm_x": 1, "dcm_y": 1, "step_x": n_f, "step_y": n_f}
+    for block, size in sizes.items():
+        r = rows[block]
+        assert r.stop - r.start == size, block
+        used = np.nonzero(np.abs(st.A_lin[r]).sum(axis=0))[0]
+        allowed = {"height": lay.acc(2), "roll": lay.acc(3), "pitch": lay.acc(4), "step_x": lay.foothold(0),
+                   "step_y": lay.foothold(1)}.get(block)
+        if allowed is not None:
+            assert allowed.start <= used.min() and used.max() < allowed.stop, block
+    # the first step_x row bounds d_x,1 - support_x: its bounds are shifted by the support
+    i = rows["step_x"].start
+    assert problem.lin_lo[i] == pytest.approx(st.lin_bounds[i, 0] + problem.gait_state.support[0])
+    np.testing.assert_allclose(problem.dcm_bounds[0], st.lin_bounds[rows["dcm_x"].start])
+    with pytest.raises(KeyError, match="no constraint block"):
+        rows["cop"]

@@ -20,7 +20,7 @@ def test_nan_state_names_the_field():
 
 
 def test_plan_contents(finite_config, walking_gait):
-    """A plan has DESIGN.md's arrays with the right shapes, and its CoP is eq. 1 of its own motion."""
+    """A plan has the documented arrays (docs/nmpc.md) with the right shapes, and its CoP is eq. 1 of its own motion."""
     ctl = NMPC(finite_config, walking_gait)
     st, support = initial_state(finite_config, walking_gait)
     plan = ctl.solve(st, ctl.gait_state(0.0, support, 0), 0.0)

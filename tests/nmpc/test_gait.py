@@ -76,7 +76,7 @@ def test_lateral_bounds_are_viability_limits():
 
 
 def test_future_footholds_count():
-    """N_f = 2 for T = 0.8 s and 5 for T = 0.2 s with a 1 s horizon (DESIGN.md)."""
+    """N_f = 2 for T = 0.8 s and 5 for T = 0.2 s with a 1 s horizon (docs/design.md)."""
     assert n_future_footholds(1.0, 0.8) == 2
     assert n_future_footholds(1.0, 0.2) == 5
     assert n_future_footholds(1.0, 0.5) == 2

@@ -38,7 +38,7 @@ class SimulationResult:
     ``trajectory`` holds the 100 Hz time series (``t``, ``com``, ``com_vel``, ``cop``,
     ``support``, ``footholds``, ``slack``, ``angles``, ``dcm_offset`` and more); ``plans`` the
     per-solve series (``plan_t``, ``solve_time_ms``, ...); ``steps`` one record per finished
-    step (its final DCM offset and bounds); ``summary`` the JSON keys of DESIGN.md section 4.
+    step (its final DCM offset and bounds); ``summary`` the JSON keys of docs/design.md, *Scenario files*.
     """
 
     scenario: Any
@@ -55,7 +55,7 @@ class SimulationResult:
             json.dump(self.summary, f, indent=2)
         np.savez_compressed(out / "trajectory.npz", **self.trajectory, **self.plans)
         if plot:
-            from .plotting import plot_result
+            from ipf_env.scenarios.plotting import plot_result
 
             plot_result(self, out / "plot.png")
         return out

@@ -32,12 +32,12 @@ import numpy as np
 from gymnasium import spaces
 from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
+from ipf_env.scenarios.config import Scenario
+from ipf_env.scenarios.protocol import Simulation
+from ipf_env.scenarios.pushes import Push
 from nmpc.config import WEIGHT_NAMES, validate
 from nmpc.exceptions import ConfigError
 from nmpc.gait import GaitConfig
-
-from .pushes import Push
-from .scenario_config import Scenario
 
 #: Every observation entry is clipped to this magnitude (finite bounds for the spaces).
 OBS_BOUND = 10.0
@@ -146,7 +146,7 @@ class PushRecoveryEnv(gym.Env):
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ConfigError(f"render_mode = {render_mode!r}; allowed: {self.metadata['render_modes']} or None")
         self.render_mode = render_mode
-        self.sim = self._make_simulation(self.config)
+        self.sim: Simulation = self._make_simulation(self.config)
         self.metadata = {**self.metadata, "render_fps": int(round(1.0 / self.sim.dt))}
         self._base_weights = self.sim.controller.config.weights
         n = len(self.config.groups)
@@ -159,7 +159,7 @@ class PushRecoveryEnv(gym.Env):
         self._v_ref = np.array([self.sim.gait.step_length / self.sim.gait.step_duration, 0.0])
 
     # -- to be provided by subclasses ------------------------------------------------------
-    def _make_simulation(self, config: PushEnvConfig):  # pragma: no cover - abstract
+    def _make_simulation(self, config: PushEnvConfig) -> Simulation:  # pragma: no cover - abstract
         raise NotImplementedError
 
     # -- gymnasium API ---------------------------------------------------------------------
@@ -297,15 +297,15 @@ class PushRecoveryEnv(gym.Env):
 class IPFPushEnv(PushRecoveryEnv):
     """Push recovery on the reduced IPF plant (fast). Plant ``ipf`` (default) or ``ipf_ideal``."""
 
-    def _make_simulation(self, config: PushEnvConfig):
-        from .ipf_simulation import IPFSimulation
+    def _make_simulation(self, config: PushEnvConfig) -> Simulation:
+        from ipf_env.ipf.simulation import IPFSimulation
 
         if config.plant not in ("ipf", "ipf_ideal"):
             raise ConfigError(f"plant = {config.plant!r}; IPFPush allows 'ipf' or 'ipf_ideal'")
         return IPFSimulation(config.scenario(), record=False)
 
     def _render_rgb(self) -> np.ndarray:
-        from .render_ipf import render_ipf
+        from ipf_env.ipf.render import render_ipf
 
         return render_ipf(self.sim, self.config.render_width, self.config.render_height)
 
@@ -324,8 +324,8 @@ class ComanPushEnv(PushRecoveryEnv):
         self._renderer = None
         super().__init__(render_mode=render_mode, **kwargs)
 
-    def _make_simulation(self, config: PushEnvConfig):
-        from .coman_simulation import ComanSimulation
+    def _make_simulation(self, config: PushEnvConfig) -> Simulation:
+        from ipf_env.coman.simulation import ComanSimulation
 
         if config.plant != "coman":
             raise ConfigError(f"plant = {config.plant!r}; ComanPush runs plant 'coman'")
@@ -334,7 +334,7 @@ class ComanPushEnv(PushRecoveryEnv):
     def _render_rgb(self) -> np.ndarray:
         import mujoco
 
-        from .coman_video import make_camera, render_frame
+        from ipf_env.coman.video import make_camera, render_frame
 
         if self._renderer is None:
             self._renderer = mujoco.Renderer(self.sim.model, height=self.config.render_height,

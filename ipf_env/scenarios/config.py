@@ -1,4 +1,4 @@
-"""The scenario file format (DESIGN.md section 4), validated into typed objects."""
+"""The scenario file format (docs/design.md, *Scenario files*), validated into typed objects."""
 
 from __future__ import annotations
 
@@ -10,14 +10,18 @@ from typing import Any, Literal
 import yaml
 from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
+from ipf_env.ipf.plant import PlantConfig
+from ipf_env.scenarios.pushes import Push
 from nmpc.config import CONFIG_DIR as NMPC_CONFIG_DIR
 from nmpc.config import NMPCConfig, load_nmpc_config, parse_nmpc_config, resolve_config_path, validate
 from nmpc.gait import GaitConfig
 
-from .plant import PlantConfig
-from .pushes import Push
-
 PlantName = Literal["ipf", "ipf_ideal", "coman"]
+
+#: Real sole of COMAN about the ankle (URDF box 0.2 x 0.1 m, centred 0.03 m ahead), m: the
+#: finite foot of every plant (the IPF plant's CoP clamp, the plots).
+COMAN_SOLE_X = (-0.07, 0.13)
+COMAN_SOLE_Y = (-0.05, 0.05)
 
 #: Folder of the shipped scenario files (package data ``ipf_env/configs/scenarios``).
 SCENARIO_DIR = Path(str(files("ipf_env") / "configs" / "scenarios"))
@@ -73,7 +77,7 @@ class Scenario(BaseModel):
 
     def tracking_config(self):
         """The COMAN tracking options, validated (errors name the field)."""
-        from ipf_env.coman_tracking import TrackingConfig
+        from ipf_env.coman.tracking import TrackingConfig
 
         return validate(TrackingConfig, self.tracking, f"scenario {self.name!r} tracking")
 

@@ -1,4 +1,4 @@
-"""Whole-body tracking of the NMPC plan on COMAN (DESIGN.md section 5).
+"""Whole-body tracking of the NMPC plan on COMAN (docs/coman.md).
 
 Per control tick the plan gives the CoM position and the body (torso) roll/pitch at the
 current time; the gait gives the stance foot (held where it touched down) and the swing
@@ -24,9 +24,9 @@ import mujoco
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
-from .coman_ik import leg_ik, roll_pitch, waist_angles  # noqa: F401 (roll_pitch re-exported)
-from .coman_model import ComanIndex
-from .coman_wbc import WBCConfig
+from ipf_env.coman.ik import leg_ik, roll_pitch, waist_angles  # noqa: F401 (roll_pitch re-exported)
+from ipf_env.coman.model import ComanIndex
+from ipf_env.coman.wbc import WBCConfig
 
 
 class TrackingConfig(BaseModel):

@@ -1,4 +1,4 @@
-"""The reduced nonlinear IPF plant (paper Sec. IV-A, DESIGN.md section 4).
+"""The reduced nonlinear IPF plant (paper Sec. IV-A, docs/design.md, *Scenario files*).
 
 Two modes:
 
@@ -48,9 +48,6 @@ class PlantConfig(BaseModel):
     fall_height: float = Field(0.25, gt=0.0, description="CoM height above the support below which the robot fell, m")
 
 
-#: Real sole of COMAN about the ankle (URDF box 0.2 x 0.1 m, centred 0.03 m ahead), m.
-COMAN_SOLE_X = (-0.07, 0.13)
-COMAN_SOLE_Y = (-0.05, 0.05)
 
 
 @dataclass

@@ -37,9 +37,8 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 from qpsolvers import solve_qp
 
+from ipf_env.coman.ik import roll_pitch
 from nmpc.exceptions import ConfigError
-
-from .coman_ik import roll_pitch
 
 
 class WBCConfig(BaseModel):

@@ -12,26 +12,15 @@ from collections.abc import Sequence
 import numpy as np
 from tqdm.auto import tqdm
 
+from ipf_env.ipf.plant import IPFPlant
+from ipf_env.scenarios.config import COMAN_SOLE_X, COMAN_SOLE_Y, Scenario
+from ipf_env.scenarios.protocol import ticks
+from ipf_env.scenarios.pushes import Push, force_at
+from ipf_env.scenarios.results import Recorder, SimulationResult
+from ipf_env.scenarios.summary import RECORD_PERIOD, summarize
 from nmpc import NMPC, IPFState
 from nmpc.exceptions import ConfigError
 from nmpc.gait import periodic_initial_state
-
-from .plant import COMAN_SOLE_X, COMAN_SOLE_Y, IPFPlant
-from .pushes import Push, force_at
-from .results import Recorder, SimulationResult, solve_time_stats
-from .scenario_config import Scenario
-
-#: A realised end-of-step DCM offset further than this outside its bounds is a violation, m.
-DCM_TOLERANCE = 1e-3
-#: Recording period of the trajectory, s (100 Hz).
-RECORD_PERIOD = 0.01
-
-
-def _ticks(value: float, h: float, name: str) -> int:
-    n = int(round(value / h))
-    if n < 1 or abs(n * h - value) > 1e-9:
-        raise ConfigError(f"{name} = {value} s must be a positive multiple of the integration step {h} s")
-    return n
 
 
 def sole_for(scenario: Scenario, cop_x: tuple[float, float], cop_y: tuple[float, float]) -> tuple[tuple, tuple]:
@@ -67,9 +56,9 @@ class IPFSimulation:
         cfg = self.controller.config
         self.omega = cfg.model.omega
         self.h = scenario.plant_options.integration_dt
-        self.replan_ticks = _ticks(scenario.replan_period, self.h, "replan_period")
-        self.step_ticks = _ticks(self.gait.step_duration, self.h, "gait.step_duration")
-        self.record_ticks = _ticks(RECORD_PERIOD, self.h, "record period")
+        self.replan_ticks = ticks(scenario.replan_period, self.h, "replan_period")
+        self.step_ticks = ticks(self.gait.step_duration, self.h, "gait.step_duration")
+        self.record_ticks = ticks(RECORD_PERIOD, self.h, "record period")
         sx, sy = sole_for(scenario, cfg.cop.x.as_tuple(), cfg.cop.y.as_tuple())
         self.sole = (sx, sy)
         self.plant = IPFPlant(cfg.model, scenario.plant_options, mode, sx, sy)
@@ -214,43 +203,3 @@ def run_ipf(scenario: Scenario, plant_mode: str | None = None, progress: bool = 
             sim.control_step()
             bar.update(round(min(sim.time, scenario.duration) - bar.n, 6))
     return sim.result()
-
-
-def summarize(scenario: Scenario, mode: str, traj: dict, plans: dict, steps: list, fell: bool,
-              fall_time: float | None, ctl: NMPC, max_clamp: float, pushes: Sequence[Push]) -> dict:
-    """The summary.json keys (DESIGN.md section 4) and diagnostics."""
-    slack = np.abs(plans["plan_slack"]).max(axis=1)
-    pt = plans["plan_t"]
-    # recovery window of a push: from its onset to one step duration after it ends
-    T = scenario.gait.step_duration
-    in_push = np.zeros(len(pt), bool)
-    for p in pushes:
-        in_push |= (pt >= p.time) & (pt < p.end + T)
-    angles = traj["angles"]
-    com = traj["com"]
-    height_dev = com[:, 2] - traj["support"][:, 2] - ctl.config.model.com_height
-    return {
-        "scenario": scenario.name,
-        "plant": mode,
-        "nmpc": ctl.config.name,
-        "fell": bool(fell),
-        "fall_time": fall_time,
-        "duration": float(traj["t"][-1]),
-        "max_abs_slack_m": float(slack.max()),
-        "max_abs_slack_in_push_window_m": float(slack[in_push].max()) if in_push.any() else 0.0,
-        "max_abs_slack_outside_push_window_m": float(slack[~in_push].max()) if (~in_push).any() else 0.0,
-        "dcm_violations": int(sum(s["violation_m"] > DCM_TOLERANCE for s in steps)),
-        "max_dcm_violation_m": float(max([s["violation_m"] for s in steps], default=0.0)),
-        "steps": len(steps),
-        "qp_failures": int(ctl.qp_failures),
-        "fallbacks": int(ctl.fallbacks),
-        "solves": int(ctl.n_solves),
-        "solve_time_ms": solve_time_stats(plans["solve_time_ms"]),
-        "sqp_iterations_mean": float(np.mean(plans["sqp_iterations"])),
-        "max_abs_roll_rad": float(np.max(np.abs(angles[:, 0]))),
-        "max_abs_pitch_rad": float(np.max(np.abs(angles[:, 1]))),
-        "height_variation_m": [float(height_dev.min()), float(height_dev.max())],
-        "max_cop_clamp_m": float(max_clamp),
-        "replan_period": scenario.replan_period,
-        "pushes": [p.model_dump() for p in pushes],
-    }

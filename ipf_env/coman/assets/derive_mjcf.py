@@ -1,6 +1,6 @@
 """Derive the MuJoCo model of the COMAN humanoid from IIT's URDF (deterministic).
 
-    python ipf_env/assets/coman/derive_mjcf.py [--urdf URDF] [--capsules DIR] [--out DIR]
+    python ipf_env/coman/assets/derive_mjcf.py [--urdf URDF] [--capsules DIR] [--out DIR]
 
 The inputs default to the vendored upstream files in ``source/`` beside this script
 (``source/coman.urdf``, ``source/capsules/``, BSD-3-Clause, see ``source/LICENSE``), the

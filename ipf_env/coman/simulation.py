@@ -10,7 +10,7 @@ feet flat, knees bent); it shifts its weight in double support onto the first st
 reaching the gait's initial DCM offset at rest, and the gait starts at
 ``tracking.weight_shift_duration`` (1.2 s). Pushes and outputs use the simulation clock.
 :class:`ComanSimulation` advances one control period per :meth:`control_step`, like
-:class:`~ipf_env.ipf_simulation.IPFSimulation`.
+:class:`~ipf_env.ipf.simulation.IPFSimulation`.
 """
 
 from __future__ import annotations
@@ -22,17 +22,17 @@ import mujoco
 import numpy as np
 from tqdm.auto import tqdm
 
+from ipf_env.coman.model import ComanIndex, index_model, scene_path
+from ipf_env.coman.tracking import SwingFoot, TrackingConfig, WholeBodyTracker, min_jerk, quintic_step, roll_pitch, swing_height
+from ipf_env.coman.wbc import WholeBodyQP
+from ipf_env.scenarios.config import Scenario
+from ipf_env.scenarios.protocol import ticks
+from ipf_env.scenarios.pushes import Push, force_at
+from ipf_env.scenarios.results import Recorder, SimulationResult
+from ipf_env.scenarios.summary import RECORD_PERIOD, summarize
 from nmpc import NMPC, IPFState
 from nmpc.exceptions import ConfigError
 from nmpc.gait import periodic_initial_state
-
-from .coman_model import ComanIndex, index_model, scene_path
-from .coman_tracking import SwingFoot, TrackingConfig, WholeBodyTracker, min_jerk, quintic_step, roll_pitch, swing_height
-from .coman_wbc import WholeBodyQP
-from .ipf_simulation import RECORD_PERIOD, summarize
-from .pushes import Push, force_at
-from .results import Recorder, SimulationResult
-from .scenario_config import Scenario
 
 #: Fall criteria: pelvis height above the support, torso tilt, CoM distance from the support.
 FALL_PELVIS_HEIGHT = 0.25  # m
@@ -98,21 +98,15 @@ class ComanSimulation:
             self.wbc = WholeBodyQP(self.model, self.ix, self.tracking.wbc)
         h = self.model.opt.timestep
         self.h = h
-        self.replan_ticks = self._ticks(scenario.replan_period, "replan_period")
-        self.step_ticks = self._ticks(self.gait.step_duration, "gait.step_duration")
-        self.ik_ticks = self._ticks(self.tracking.ik_period, "tracking.ik_period")
-        self.wbc_ticks = self._ticks(self.tracking.wbc.period or h, "tracking.wbc.period")
-        self.record_ticks = self._ticks(RECORD_PERIOD, "record period")
+        self.replan_ticks = ticks(scenario.replan_period, self.h, "replan_period")
+        self.step_ticks = ticks(self.gait.step_duration, self.h, "gait.step_duration")
+        self.ik_ticks = ticks(self.tracking.ik_period, self.h, "tracking.ik_period")
+        self.wbc_ticks = ticks(self.tracking.wbc.period or h, self.h, "tracking.wbc.period")
+        self.record_ticks = ticks(RECORD_PERIOD, self.h, "record period")
         self.recording = record
         self.shift_ticks = int(round(self.tracking.weight_shift_duration / self.h))
         self.frame_callback = None
         self.reset()
-
-    def _ticks(self, value: float, name: str) -> int:
-        n = int(round(value / self.h))
-        if n < 1 or abs(n * self.h - value) > 1e-9:
-            raise ConfigError(f"{name} = {value} s must be a positive multiple of the physics step {self.h} s")
-        return n
 
     # ------------------------------------------------------------------------------------
     @property
@@ -495,7 +489,7 @@ def run_coman(scenario: Scenario, progress: bool = False, video: str | None = No
     sim = ComanSimulation(scenario, controller)
     writer = None
     if video:
-        from .coman_video import VideoWriter
+        from ipf_env.coman.video import VideoWriter
 
         writer = VideoWriter(sim, video)
         sim.frame_callback = writer.maybe_capture

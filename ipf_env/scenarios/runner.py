@@ -2,8 +2,8 @@
 
 from __future__ import annotations
 
-from .results import SimulationResult
-from .scenario_config import Scenario
+from ipf_env.scenarios.config import Scenario
+from ipf_env.scenarios.results import SimulationResult
 
 
 def run_scenario(scenario: Scenario, plant: str | None = None, progress: bool = False,
@@ -11,11 +11,11 @@ def run_scenario(scenario: Scenario, plant: str | None = None, progress: bool = 
     """Run ``scenario``; ``plant`` overrides its ``plant`` field."""
     which = plant or scenario.plant
     if which == "coman":
-        from .coman_simulation import run_coman  # MuJoCo is only imported when needed
+        from ipf_env.coman.simulation import run_coman  # MuJoCo is only imported when needed
 
         return run_coman(scenario, progress=progress, video=video)
     if video:
         raise ValueError("--video renders the MuJoCo robot; it needs plant 'coman'")
-    from .ipf_simulation import run_ipf
+    from ipf_env.ipf.simulation import run_ipf
 
     return run_ipf(scenario, which, progress=progress)

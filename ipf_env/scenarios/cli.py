@@ -9,10 +9,9 @@ import argparse
 import json
 import sys
 
+from ipf_env.scenarios.config import load_scenario
+from ipf_env.scenarios.runner import run_scenario
 from nmpc.exceptions import ConfigError
-
-from .runner import run_scenario
-from .scenario_config import load_scenario
 
 
 def main(argv: list[str] | None = None) -> int:
