@@ -30,7 +30,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .config import NMPCConfig
+from .cop_constraints import CopConstraints
 from .gait import GaitConfig, GaitState, dcm_offset_bounds_x, dcm_offset_bounds_y, n_future_footholds
+from .layout import ConstraintRows, DecisionLayout
 from .model import IPFState
 from .prediction import PredictionMatrices
 from .references import horizontal_com_reference, step_index_of_times
@@ -42,110 +44,6 @@ _BIG_ACC = 1.0e3  # m/s^2 or rad/s^2
 _BIG_POS = 1.0e3  # m
 #: CoM height band when the height strategy is disabled, m.
 _NO_HEIGHT_BAND = 0.002
-
-
-@dataclass(frozen=True)
-class DecisionLayout:
-    """Index map of the decision vector (eq. 5)."""
-
-    n_h: int
-    n_f: int
-
-    @property
-    def n_total(self) -> int:
-        return 5 * self.n_h + 3 * self.n_f + 4
-
-    def acc(self, channel: int) -> slice:
-        """Accelerations of channel 0..4 (c_x, c_y, c_z, theta_r, theta_p)."""
-        return slice(channel * self.n_h, (channel + 1) * self.n_h)
-
-    def foothold(self, axis: int) -> slice:
-        """Footholds along axis 0..2 (x, y, z)."""
-        start = 5 * self.n_h + axis * self.n_f
-        return slice(start, start + self.n_f)
-
-    @property
-    def slack(self) -> slice:
-        start = 5 * self.n_h + 3 * self.n_f
-        return slice(start, start + 4)
-
-    @property
-    def blocks(self) -> tuple[slice, ...]:
-        """The 8 blocks of eq. 12: five acceleration channels and three foothold axes."""
-        return tuple(self.acc(c) for c in range(5)) + tuple(self.foothold(a) for a in range(3))
-
-
-@dataclass(frozen=True)
-class ConstraintRows:
-    """Index map of the linear constraint rows, by block (as :class:`DecisionLayout` for the
-    variables): ``height`` (CoM height band, one row per sample), ``roll`` and ``pitch`` (body
-    angles at the end and the middle of each interval), ``dcm_x`` and ``dcm_y`` (eq. 10-11),
-    ``step_x`` and ``step_y`` (foothold limits, one row per foothold)."""
-
-    blocks: tuple[tuple[str, slice], ...]
-
-    @classmethod
-    def from_names(cls, names: tuple[str, ...]) -> ConstraintRows:
-        """Blocks from row names ``block[index]``: consecutive rows of one block."""
-        blocks: list[tuple[str, slice]] = []
-        for i, name in enumerate(names):
-            block = name.split("[")[0]
-            if blocks and blocks[-1][0] == block:
-                blocks[-1] = (block, slice(blocks[-1][1].start, i + 1))
-            else:
-                if any(b == block for b, _ in blocks):
-                    raise ValueError(f"constraint block {block!r} is not contiguous")
-                blocks.append((block, slice(i, i + 1)))
-        return cls(tuple(blocks))
-
-    def __getitem__(self, block: str) -> slice:
-        for name, rows in self.blocks:
-            if name == block:
-                return rows
-        raise KeyError(f"no constraint block {block!r}; blocks: {[b for b, _ in self.blocks]}")
-
-
-@dataclass(frozen=True)
-class CopConstraints:
-    """The 4 N_h bilinear CoP constraints ``q(X) <= 0`` (see module docstring)."""
-
-    LA: np.ndarray
-    l0: np.ndarray
-    BA: np.ndarray
-    b0: np.ndarray
-    CA: np.ndarray
-    c0: np.ndarray
-    EA: np.ndarray
-    FA: np.ndarray
-    sign: np.ndarray
-
-    def values(self, X: np.ndarray) -> np.ndarray:
-        """q(X), shape (4 N_h,)."""
-        L = self.LA @ X + self.l0
-        B = self.BA @ X + self.b0
-        C = self.CA @ X + self.c0
-        E = self.EA @ X
-        return self.sign * (L * B - C * E + self.FA @ X)
-
-    def values_and_jacobian(self, X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """q(X) and its Jacobian dq/dX, shape (4 N_h, N_t)."""
-        L = self.LA @ X + self.l0
-        B = self.BA @ X + self.b0
-        C = self.CA @ X + self.c0
-        E = self.EA @ X
-        q = self.sign * (L * B - C * E + self.FA @ X)
-        J = B[:, None] * self.LA + L[:, None] * self.BA - E[:, None] * self.CA - C[:, None] * self.EA + self.FA
-        return q, self.sign[:, None] * J
-
-    def quadratic_form(self, row: int) -> tuple[np.ndarray, np.ndarray, float]:
-        """``(V, v, sigma)`` with ``q_row(X) = X^T V X + v^T X + sigma`` (eq. 13, V symmetric)."""
-        s = self.sign[row]
-        la, ba, ca, ea, fa = self.LA[row], self.BA[row], self.CA[row], self.EA[row], self.FA[row]
-        M = np.outer(la, ba) - np.outer(ca, ea)
-        V = s * 0.5 * (M + M.T)
-        v = s * (self.b0[row] * la + self.l0[row] * ba - self.c0[row] * ea + fa)
-        sigma = s * self.l0[row] * self.b0[row]
-        return V, v, float(sigma)
 
 
 @dataclass(frozen=True)

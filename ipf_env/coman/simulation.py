@@ -2,8 +2,8 @@
 
 The NMPC runs on the *measured* state: whole-body CoM (``subtree_com`` of the pelvis) and
 its velocity, torso roll/pitch and rates, the stance foot's ankle position. Between two
-solves the whole-body tracker (``coman_tracking``) turns the plan into joint targets for
-MuJoCo's position servos. Pushes are ``xfrc_applied`` on the pelvis.
+solves a tracker (:mod:`ipf_env.coman.trackers`: position servos on the IK solution of
+:mod:`ipf_env.coman.tracking`, or the torque-level whole-body QP) realises the plan. Pushes are ``xfrc_applied`` on the pelvis.
 
 Timeline: the simulation clock starts at 0 with the robot in the ``home`` keyframe (both
 feet flat, knees bent); it shifts its weight in double support onto the first stance foot,
@@ -22,9 +22,11 @@ import mujoco
 import numpy as np
 from tqdm.auto import tqdm
 
+from ipf_env.coman.estimation import estimated_state
 from ipf_env.coman.model import ComanIndex, index_model, scene_path
-from ipf_env.coman.tracking import SwingFoot, TrackingConfig, WholeBodyTracker, min_jerk, quintic_step, roll_pitch, swing_height
-from ipf_env.coman.wbc import WholeBodyQP
+from ipf_env.coman.startup import start_moving, weight_shift
+from ipf_env.coman.trackers import Tracker, make_tracker
+from ipf_env.coman.tracking import SwingFoot, TrackingConfig, WholeBodyTracker, quintic_step, roll_pitch, swing_height
 from ipf_env.scenarios.config import Scenario
 from ipf_env.scenarios.protocol import ticks
 from ipf_env.scenarios.pushes import Push, force_at
@@ -32,7 +34,6 @@ from ipf_env.scenarios.results import Recorder, SimulationResult
 from ipf_env.scenarios.summary import RECORD_PERIOD, summarize
 from nmpc import NMPC, IPFState
 from nmpc.exceptions import ConfigError
-from nmpc.gait import periodic_initial_state
 
 #: Fall criteria: pelvis height above the support, torso tilt, CoM distance from the support.
 FALL_PELVIS_HEIGHT = 0.25  # m
@@ -89,19 +90,15 @@ class ComanSimulation:
         self.controller = controller
         self.omega = controller.config.model.omega
         self.tracker = WholeBodyTracker(self.model, self.ix, self.tracking, self.home_qpos)
-        self.wbc = None
-        if self.tracking.controller == "wbc":
-            if self.tracking.weight_shift_duration != 0.0:
-                raise ConfigError("tracking.controller = 'wbc' starts stepping at once: set "
-                                  f"tracking.weight_shift_duration to 0 (got {self.tracking.weight_shift_duration})")
-            WholeBodyQP.make_torque_motors(self.model)  # after the tracker read the servo gains
-            self.wbc = WholeBodyQP(self.model, self.ix, self.tracking.wbc)
         h = self.model.opt.timestep
         self.h = h
+        #: servo set points or whole-body QP torques (``tracking.controller``)
+        self.tracking_controller: Tracker = make_tracker(self)
+        #: the whole-body QP when it is the tracker, else None
+        self.wbc = getattr(self.tracking_controller, "qp", None)
         self.replan_ticks = ticks(scenario.replan_period, self.h, "replan_period")
         self.step_ticks = ticks(self.gait.step_duration, self.h, "gait.step_duration")
         self.ik_ticks = ticks(self.tracking.ik_period, self.h, "tracking.ik_period")
-        self.wbc_ticks = ticks(self.tracking.wbc.period or h, self.h, "tracking.wbc.period")
         self.record_ticks = ticks(RECORD_PERIOD, self.h, "record period")
         self.recording = record
         self.shift_ticks = int(round(self.tracking.weight_shift_duration / self.h))
@@ -143,7 +140,7 @@ class ComanSimulation:
         self.controller.reset()
         self.tracker.q_target[:] = self.home_qpos
         self.tracker.com_offset = self.tracker.com_minus_pelvis(self.home_qpos)
-        d.ctrl[:] = 0.0 if self.wbc is not None else self.home_ctrl  # torques / servo set points
+        self.tracking_controller.reset()  # torques / servo set points
         self.ankle_target = {s: d.site_xpos[self.ix.ankle_site[s]].copy() for s in ("L", "R")}
         self.step_index = 0
         side = self.stance_side(0)
@@ -159,13 +156,11 @@ class ComanSimulation:
         self.max_cop_clamp = 0.0
         self.ceiling_touches = 0  # control ticks (IK periods) with the robot touching the ceiling
         self.tick = -self.shift_ticks
-        if self.wbc is not None:
-            self.wbc.reset()
-        self._weight_shift(self.shift_ticks)
+        weight_shift(self, self.shift_ticks)
         if self.tracking.start_moving:
-            self._start_moving()
+            start_moving(self)
 
-    def _sole_point(self, side: str) -> np.ndarray:
+    def sole_point(self, side: str) -> np.ndarray:
         """The point on the sole under the ankle's IK target."""
         p = self.ankle_target[side].copy()
         p[2] -= self.ix.ankle_to_sole
@@ -192,123 +187,22 @@ class ComanSimulation:
         return self.measured_state()
 
     def estimated_state(self) -> IPFState:
-        """The state the NMPC starts from: the last plan's prediction corrected by the measurement.
-
-        ``x = x_pred + K (x_meas - x_pred)``. For small innovations ``K`` is
-        ``tracking.state_feedback_gain``: with ``K = 1`` (raw measurement) the robot steps in
-        place but diverges when walking, because the measured CoM velocity differs from the
-        plan's by ~2.5 cm/s rms (limb oscillation, impacts: measured while stepping in
-        place), a 5 mm DCM error that the LIP amplifies 39-fold over a 0.8 s step. A push is
-        a large innovation: along each horizontal axis ``K`` rises linearly to 1 between a
-        DCM innovation of ``innovation_low`` and ``innovation_high``, so the NMPC sees it at
-        once. The authors' code used ``K = 0`` (open loop).
-        """
-        meas = self.measured_state()
-        tc = self.tracking
-        K0 = tc.state_feedback_gain
-        plan = self.plan
-        if plan is None or K0 >= 1.0:
-            return meas
-        pos, vel, _ = plan.sample(self.time - plan.time)
-        dcm = np.abs((meas.com[:2] - pos[:2]) + (meas.com_vel[:2] - vel[:2]) / self.omega)
-        ramp = np.clip((dcm - tc.innovation_low) / max(tc.innovation_high - tc.innovation_low, 1e-9), 0.0, 1.0)
-        K = np.array([K0, K0, K0])
-        K[:2] = K0 + (1.0 - K0) * ramp
-        Ka = K0 if tc.angle_feedback_gain is None else tc.angle_feedback_gain
-        return IPFState(pos[:3] + K * (meas.com - pos[:3]), vel[:3] + K * (meas.com_vel - vel[:3]),
-                        pos[3:] + Ka * (meas.angles - pos[3:]), vel[3:] + Ka * (meas.angle_rates - vel[3:]))
+        """The state the NMPC starts from (:func:`ipf_env.coman.estimation.estimated_state`)."""
+        return estimated_state(self)
 
     # ------------------------------------------------------------------------------------
-    def _weight_shift(self, n_ticks: int) -> None:
-        """Double support: move the CoM from the home posture to the gait's initial DCM at rest."""
-        d = self.data
-        cfg = self.controller.config
-        com0 = d.subtree_com[self.ix.root_body].copy()
-        target, _ = periodic_initial_state(self.gait, self.omega, self._support, cfg.model.com_height)
-        q_prev = self.tracker.q_target.copy()
-        for k in range(0, n_ticks, self.ik_ticks):
-            s = (k + self.ik_ticks) / n_ticks
-            com = min_jerk(com0, target, s)
-            q_next = self.tracker.solve(com, np.zeros(2), self.ankle_target).copy()
-            force = force_at(self.pushes, self.time)
-            share = 0.5 + 0.5 * min(s, 1.0)  # load moves onto the stance foot
-            weight = np.array([0.0, 0.0, self.tracker.mass * self.tracker.gravity])
-            stance = self.stance_side(0)
-            self.tracker.feedforward({
-                stance: (share * weight, self._sole_point(stance)),
-                OTHER[stance]: ((1.0 - share) * weight, self._sole_point(OTHER[stance])),
-            })
-            self._integrate(q_prev, q_next, min(self.ik_ticks, n_ticks - k), force)
-            q_prev = q_next
-            if self.fell:
-                return
-
-    def _start_moving(self) -> None:
-        """Give the robot, as it stands, the CoM velocity ``omega (b0 - c)`` that puts its DCM on the
-        gait's initial offset ``b0`` (the stance feet stay still; joint velocities by differencing the IK)."""
-        m, d = self.model, self.data
-        c0 = d.subtree_com[self.ix.root_body].copy()
-        b0, _ = periodic_initial_state(self.gait, self.omega, self._support, self.controller.config.model.com_height)
-        v = np.zeros(3)
-        v[:2] = self.omega * (b0[:2] - c0[:2])
-        eps = 1e-4
-        tr = self.tracker
-        for _ in range(3):
-            qa = tr.solve(c0, np.zeros(2), self.ankle_target).copy()
-        for _ in range(3):
-            qb = tr.solve(c0 + v * eps, np.zeros(2), self.ankle_target).copy()
-        mujoco.mj_differentiatePos(m, d.qvel, eps, qa, qb)
-        tr.q_target[:] = d.qpos
-        tr.com_offset = tr.com_minus_pelvis(d.qpos)
-        mujoco.mj_forward(m, d)
-
-    def _wbc_step(self) -> None:
-        """Torques of the whole-body QP for the current state into ``ctrl`` (previous ones if it fails)."""
-        m, d = self.model, self.data
-        mujoco.mj_forward(m, d)
-        plan = self.plan
-        pos, vel, acc = plan.sample(self.time - plan.time)
-        stance = self.stance_side(self.step_index)
-        swing = OTHER[stance]
-        touching = None
-        if self.wbc.c.contacts == "measured":
-            # the swing foot counts as a contact before it lifts and once it should have landed, not
-            # when it scuffs the ground on its way
-            tc = self.tracking
-            ph = self.phase
-            landing = tc.hold_fraction + (1.0 - tc.hold_fraction) * tc.swing_land_fraction
-            touching = tuple(s for s in ("L", "R") if self._in_contact(s)
-                             and (s == stance or ph < tc.hold_fraction or ph >= landing))
-        cop = None
-        if not self.wbc.point_feet:  # the plan's CoP of this interval, on the support
-            k = plan.interval(self.time - plan.time)
-            cop = np.array([plan.cop[k, 0], plan.cop[k, 1], self._support[2]])
-        tau = self.wbc.torques(d, stance, swing, pos, vel, acc, self.ankle_target[swing], self.ik_ticks * self.h,
-                               self.tracker.q_target, touching, cop)
-        if tau is not None:
-            np.clip(tau, m.actuator_ctrlrange[:, 0], m.actuator_ctrlrange[:, 1], out=d.ctrl)
-
     def _integrate(self, q_prev: np.ndarray, q_next: np.ndarray, n: int, force: np.ndarray) -> None:
         """``n`` physics steps with the servo set points ramped linearly to ``q_next``."""
         m, d = self.model, self.data
-        wbc = self.wbc is not None and self.plan is not None  # torques from the QP, not servo set points
-        if not wbc:
-            ctrl_next = d.ctrl.copy()
-            qvel_ref = (q_next - q_prev) / (n * self.h) if self.tracking.velocity_lead else None
-            self.tracker.ctrl_from_qpos(q_next, ctrl_next, self.tracker.tau_ff, qvel_ref)
-            np.clip(ctrl_next, m.actuator_ctrlrange[:, 0], m.actuator_ctrlrange[:, 1], out=ctrl_next)
-            delta = (ctrl_next - d.ctrl) / n
+        tracker = self.tracking_controller
+        tracker.begin(q_prev, q_next, n)
         root = self.ix.root_body
         pushed = bool(np.any(force))
         if pushed:
             d.xfrc_applied[root, :3] = force
         record = self.recording and self.plan is not None
         for _ in range(n):
-            if wbc:
-                if self.tick % self.wbc_ticks == 0:
-                    self._wbc_step()
-            else:
-                d.ctrl += delta
+            tracker.before_step()
             mujoco.mj_step(m, d)
             self.tick += 1
             if record and self.tick % self.record_ticks == 0 and self.tick >= 0:
@@ -329,7 +223,7 @@ class ComanSimulation:
         far = math.hypot(cx - self._support[0], cy - self._support[1])
         return float(d.xpos[root, 2]) - self._support[2] < FALL_PELVIS_HEIGHT or tilt > FALL_TILT or far > FALL_DISTANCE
 
-    def _in_contact(self, side: str) -> bool:
+    def in_contact(self, side: str) -> bool:
         return self._touches(self._side_geoms[side])
 
     def _touches(self, geoms: frozenset[int]) -> bool:
@@ -370,11 +264,12 @@ class ComanSimulation:
             return
         ctl = self.controller
         t = self.time
-        if self.wbc is not None and self.wbc.point_feet and self.plan is not None:
-            # point feet: the support is where the stance sphere touches (it lands off the ankle's xy)
-            side = self.stance_side(self.step_index)
-            if self._in_contact(side):
-                p = self.wbc.contact_point(self.data, side)
+        side = self.stance_side(self.step_index)
+        if self.plan is not None and self.in_contact(side):
+            # point feet under the QP: the support is where the stance sphere touches (it lands off
+            # the ankle's xy)
+            p = self.tracking_controller.contact_point(side)
+            if p is not None:
                 self._support = np.array([p[0], p[1], self._support[2]])
         gs = ctl.gait_state(max(self.gait_time, 0.0), self._support, self.step_index)
         plan = ctl.solve(self.estimated_state(), gs, t)
@@ -477,8 +372,7 @@ class ComanSimulation:
         summary["controller"] = self.tracking.controller
         if self._ceiling >= 0:
             summary["ceiling_touches"] = self.ceiling_touches
-        if self.wbc is not None:
-            summary["wbc_failures"] = self.wbc.failures
+        summary.update(self.tracking_controller.summary())
         summary["nmpc_com_height"] = self.home_com_height
         return SimulationResult(self.scenario, "coman", trajectory, plans, self.steps, summary)
 

@@ -1,7 +1,7 @@
 """Torque-level whole-body control of COMAN (``tracking.controller: wbc``).
 
 On a point contact the ankle cannot act on the ground and position servos fight the
-unactuated pendulum (README, *Point feet on the robot*). This controller instead solves, at
+unactuated pendulum (docs/coman.md, *Point feet on the robot*). This controller instead solves, at
 every physics step, one QP over the joint accelerations ``qdd`` (all ``nv`` dofs) and the
 contact forces ``f`` of the feet on the ground (3 per contact point: the sphere of a point
 foot, the four sole corners of a box foot):
@@ -22,7 +22,8 @@ with tasks: ``f = m (cdd_plan + PD + g)`` (the NMPC's CoM acceleration, i.e. the
 force), the torso's world roll/pitch following the plan's flywheel angles (yaw held at 0),
 the pelvis and both feet level, the swing ankle on the tracker's swing trajectory, the
 whole-body IK solution as a weak posture reference for legs and waist and a firm one for the
-arms (they swing up into a low ceiling otherwise). The joint torques
+arms (they swing up into a low ceiling otherwise). Each task and constraint is a function of
+:mod:`ipf_env.coman.qp_pieces`, composed here in a fixed order. The joint torques
 ``tau = M_a qdd + h_a - J_c,a^T f`` go to the actuators, turned into torque motors.
 A failed QP keeps the previous torques and is counted (``wbc_failures`` in the summary).
 """
@@ -35,9 +36,23 @@ from typing import Literal
 import mujoco
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
-from qpsolvers import solve_qp
 
 from ipf_env.coman.ik import roll_pitch
+from ipf_env.coman.qp_pieces import (
+    WholeBodyProblem,
+    actuator_torques,
+    centroidal_force_task,
+    cop_task,
+    floating_base_dynamics,
+    friction_pyramids,
+    joint_range_limits,
+    level_task,
+    no_contact_motion,
+    orientation_task,
+    point_task,
+    posture_task,
+    torque_limits,
+)
 from nmpc.exceptions import ConfigError
 
 
@@ -184,7 +199,7 @@ class WholeBodyQP:
     def _level_task(self, d, body, point, kp, kd):
         """Rows and target that bring ``body`` level (roll, pitch, yaw to 0)."""
         J, dJ = self._jac(d, point, body, rotational=True)
-        return J, -kp * self._rpy(d, body) - kd * (J @ d.qvel) - dJ
+        return level_task(J, dJ, d.qvel, self._rpy(d, body), kp, kd)
 
     def torques(self, d, stance: str, swing: str, ref_pos, ref_vel, ref_acc, swing_target, dt: float,
                 q_posture, touching: tuple[str, ...] | None = None, cop=None) -> np.ndarray | None:
@@ -200,7 +215,6 @@ class WholeBodyQP:
             feet = [stance]
         points = [(side, pt) for side in feet for pt in self.contact_points(d, side)]
         k = len(points)
-        n = nv + 3 * k
         mujoco.mj_fullM(m, d, self._M)
         # M qdd + qfrc_bias = qfrc_actuator + qfrc_passive + J_c^T f (joint damping is passive)
         M, h = self._M, d.qfrc_bias - d.qfrc_passive
@@ -213,48 +227,30 @@ class WholeBodyQP:
             Jc = np.vstack([self._jac_force(d, pt, self.foot_body[side]) for side, pt in points]) if k else np.zeros((0, nv))
         Jm = np.vstack([J for J, _ in motion]) if motion else np.zeros((0, nv))
         dJm = np.concatenate([dj for _, dj in motion]) if motion else np.zeros(0)
-        P = c.regularization * np.eye(n)
-        qv = np.zeros(n)
+        qp = WholeBodyProblem(nv, k, c.regularization)
+        qd = d.qvel
 
-        def task(A_q, b, w, force=False):
-            nonlocal P, qv
-            A = np.zeros((A_q.shape[0], n))
-            if force:
-                A[:, nv:] = A_q
-            else:
-                A[:, :nv] = A_q
-            P += w * A.T @ A
-            qv -= w * A.T @ b
-
+        # ---- tasks, in this order (their sum is accumulated in it) ----------------------------
         # centroidal force from the planned CoM acceleration (m cdd = f + m g)
         mujoco.mj_subtreeVel(m, d)
         com, com_vel = d.subtree_com[ix.root_body], d.subtree_linvel[ix.root_body]
         cdd = ref_acc[:3] + c.kp_com * (ref_pos[:3] - com) + c.kd_com * (ref_vel[:3] - com_vel)
-        if k:  # the sum of the contact forces
-            task(np.hstack([np.eye(3)] * k), self.mass * (cdd + np.array([0.0, 0.0, self.gravity])), c.w_force,
-                 force=True)
+        if k:
+            qp.add_task("centroidal_force", *centroidal_force_task(k, self.mass, cdd, self.gravity), c.w_force, on="force")
         if k and cop is not None and not self.point_feet and c.w_cop > 0.0:
-            # CoP of all the contact forces at the plan's: their horizontal moment about it vanishes
-            A = np.zeros((2, 3 * k))
-            for i, (_, pt) in enumerate(points):
-                r = pt - np.asarray(cop, dtype=float)
-                A[:, 3 * i:3 * i + 3] = np.array([[0.0, -r[2], r[1]], [r[2], 0.0, -r[0]]])
-            task(A, np.zeros(2), c.w_cop, force=True)
+            qp.add_task("cop", *cop_task(np.array([pt for _, pt in points]), cop), c.w_cop, on="force")
         # torso world roll / pitch = the plan's flywheel angles, yaw held
         torso = ix.torso_body
         Jt, dJt = self._jac(d, d.xipos[torso], torso, rotational=True)
-        roll, pitch, yaw = self._rpy(d, torso)
-        w = Jt @ d.qvel
-        wd = np.array([ref_acc[3] + c.kp_torso * (ref_pos[3] - roll) + c.kd_torso * (ref_vel[3] - w[0]),
-                       ref_acc[4] + c.kp_torso * (ref_pos[4] - pitch) + c.kd_torso * (ref_vel[4] - w[1]),
-                       -c.kp_torso * yaw - c.kd_torso * w[2]])
-        task(Jt, wd - dJt, c.w_torso)
+        qp.add_task("torso", *orientation_task(Jt, dJt, qd, self._rpy(d, torso), np.array([ref_pos[3], ref_pos[4], 0.0]),
+                                               np.array([ref_vel[3], ref_vel[4], 0.0]),
+                                               np.array([ref_acc[3], ref_acc[4], 0.0]), c.kp_torso, c.kd_torso), c.w_torso)
         # pelvis and both feet level
         root = ix.root_body
-        task(*self._level_task(d, root, d.xipos[root], c.kp_level, c.kd_level), c.w_pelvis)
+        qp.add_task("pelvis_level", *self._level_task(d, root, d.xipos[root], c.kp_level, c.kd_level), c.w_pelvis)
         for side in (stance, swing):
-            task(*self._level_task(d, self.foot_body[side], d.site_xpos[ix.ankle_site[side]], c.kp_level,
-                                   c.kd_level), c.w_feet_level)
+            qp.add_task(f"{side}_foot_level", *self._level_task(d, self.foot_body[side], d.site_xpos[ix.ankle_site[side]],
+                                                               c.kp_level, c.kd_level), c.w_feet_level)
         # swing ankle on its trajectory; its target moves once per IK period ``dt``: the velocity
         # reference is that move over dt, held until the next one (reset when the swing side changes)
         ankle = d.site_xpos[ix.ankle_site[swing]]
@@ -266,60 +262,26 @@ class WholeBodyQP:
             self._swing_vel = (target - self._swing_prev) / dt
             self._swing_prev = target.copy()
         if swing not in feet:
-            task(Js, c.kp_swing * (target - ankle) + c.kd_swing * (self._swing_vel - Js @ d.qvel) - dJs,
-                 c.w_swing)
+            qp.add_task("swing", *point_task(Js, dJs, qd, ankle, target, self._swing_vel, c.kp_swing, c.kd_swing),
+                        c.w_swing)
         # weak posture reference: the whole-body IK solution
         ad = self.act_dof
-        b = c.kp_posture * (q_posture[self.act_qpos] - d.qpos[self.act_qpos]) - c.kd_posture * d.qvel[ad]
-        task(self._select_body, b[~self.arm], c.w_posture)
-        task(self._select_arms, b[self.arm], c.w_arms)
-        # floating-base dynamics and the contacts
-        nm = Jm.shape[0]
-        Aeq = np.zeros((6 + nm, n))
-        beq = np.zeros(6 + nm)
-        Aeq[:6, :nv] = M[:6]
-        Aeq[:6, nv:] = -Jc[:, :6].T
-        beq[:6] = -h[:6]
-        Aeq[6:, :nv] = Jm
-        beq[6:] = -dJm
-        mu = c.friction
-        stance_cols = [nv + 3 * i + 2 for i, (side, _) in enumerate(points) if side == stance]
-        Gf = np.zeros((5 * k + 1, n))
-        hf = np.zeros(5 * k + 1)
-        for i in range(k):
-            r, col = 5 * i, nv + 3 * i
-            Gf[r, col:col + 3] = (1.0, 0.0, -mu)
-            Gf[r + 1, col:col + 3] = (-1.0, 0.0, -mu)
-            Gf[r + 2, col:col + 3] = (0.0, 1.0, -mu)
-            Gf[r + 3, col:col + 3] = (0.0, -1.0, -mu)
-            Gf[r + 4, col:col + 3] = (0.0, 0.0, -1.0)
-        if stance_cols:  # the stance foot carries at least f_min
-            Gf[-1, stance_cols] = -1.0
-            hf[-1] = -c.min_normal_force
-        Ta = np.zeros((len(ad), n))
-        Ta[:, :nv] = M[ad]
-        Ta[:, nv:] = -Jc[:, ad].T
-        ta = h[ad]
-        G = np.vstack([Gf, Ta, -Ta])
-        hv = np.concatenate([hf, self.tau_lim[:, 1] - ta, ta - self.tau_lim[:, 0]])
-        tau_h = c.joint_limit_horizon
-        if tau_h > 0.0:
-            # q + qd tau + qdd tau^2 / 2 within the range (qdd bounded below / above; never tighter than
-            # the acceleration that stops the joint at the limit when it is already past it)
-            q, qd = d.qpos[self.act_qpos], d.qvel[ad]
-            lim = self._q_limited
-            lo = 2.0 * (self._q_range[:, 0] - q - qd * tau_h) / tau_h ** 2
-            hi = 2.0 * (self._q_range[:, 1] - q - qd * tau_h) / tau_h ** 2
-            big = 1e4
-            lo = np.where(lim, np.minimum(lo, big), -big)
-            hi = np.where(lim, np.maximum(hi, -big), big)
-            lo, hi = np.minimum(lo, hi), np.maximum(lo, hi)
-            S = np.zeros((len(ad), n))
-            S[np.arange(len(ad)), ad] = 1.0
-            G = np.vstack([G, S, -S])
-            hv = np.concatenate([hv, hi, -lo])
-        x = solve_qp(P, qv, G, hv, Aeq, beq, solver=c.solver)
-        if x is None or not np.all(np.isfinite(x)):
+        b = posture_task(d.qpos[self.act_qpos], qd[ad], q_posture[self.act_qpos], c.kp_posture, c.kd_posture)
+        qp.add_task("posture", self._select_body, b[~self.arm], c.w_posture)
+        qp.add_task("arms", self._select_arms, b[self.arm], c.w_arms)
+
+        # ---- constraints --------------------------------------------------------------------
+        qp.add_equality("floating_base", *floating_base_dynamics(M, h, Jc))
+        qp.add_equality("contacts", *no_contact_motion(Jm, dJm, 3 * k))
+        stance_points = [i for i, (side, _) in enumerate(points) if side == stance]
+        qp.add_inequality("friction", *friction_pyramids(nv, k, c.friction, stance_points, c.min_normal_force))
+        Ta, ta = actuator_torques(M, h, Jc, ad)
+        qp.add_inequality("torque_limits", *torque_limits(Ta, ta, self.tau_lim))
+        if c.joint_limit_horizon > 0.0:
+            qp.add_inequality("joint_ranges", *joint_range_limits(qp.n, ad, d.qpos[self.act_qpos], qd[ad], self._q_range,
+                                                                 self._q_limited, c.joint_limit_horizon))
+        x = qp.solve(c.solver)
+        if x is None:
             self.failures += 1
             return None
         forces = x[nv:].reshape(-1, 3)

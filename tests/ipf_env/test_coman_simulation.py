@@ -206,7 +206,7 @@ def test_wbc_finite_feet_steps_with_the_cop_on_the_sole_where_planned():
     while sim.time < 4.0 - 1e-9 and not sim.fell:
         sim.control_step()
         stance = sim.stance_side(sim.step_index)
-        if 0.3 < sim.phase < 0.9 and sim._in_contact(stance) and not sim._in_contact("L" if stance == "R" else "R"):
+        if 0.3 < sim.phase < 0.9 and sim.in_contact(stance) and not sim.in_contact("L" if stance == "R" else "R"):
             k = sim.plan.interval(sim.time - sim.plan.time)
             cop = sim.measured_cop() - sim.support[:2]
             assert -0.075 < cop[0] < 0.135 and abs(cop[1]) < 0.055  # the sole: x in [-0.07, 0.13], |y| <= 0.05

@@ -1,0 +1,118 @@
+"""Each piece of the whole-body QP alone, against a direct computation of what it must mean."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from ipf_env.coman.qp_pieces import (
+    WholeBodyProblem,
+    actuator_torques,
+    centroidal_force_task,
+    cop_task,
+    floating_base_dynamics,
+    friction_pyramids,
+    joint_range_limits,
+    no_contact_motion,
+    orientation_task,
+    torque_limits,
+)
+
+
+def random_dynamics(rng, nv=8, k=2):
+    A = rng.normal(size=(nv, nv))
+    M = A @ A.T + nv * np.eye(nv)
+    return M, rng.normal(size=nv), rng.normal(size=(3 * k, nv))
+
+
+def test_friction_pyramid_accepts_the_cone_and_rejects_outside():
+    nv, mu = 4, 0.7
+    G, h = friction_pyramids(nv, 2, mu, stance_points=[0], min_normal=5.0)
+    x = np.zeros(nv + 6)
+    x[nv:] = [1.0, -2.0, 10.0, 0.0, 0.0, 3.0]  # |f_t| <= mu f_z on both points, 10 N on the stance point
+    assert np.all(G @ x <= h + 1e-12)
+    x[nv] = 7.5  # f_x > 0.7 * 10
+    assert np.any(G @ x > h)
+    x[nv] = 1.0
+    x[nv + 2] = 4.0  # the stance point carries less than 5 N
+    assert np.any(G @ x > h)
+    x[nv + 5] = -1.0  # pulling on the ground
+    assert np.any(G @ x > h)
+
+
+def test_cop_task_zero_exactly_for_forces_centred_on_the_cop():
+    """Vertical corner forces whose force-weighted centre is the CoP have no moment about it."""
+    corners = np.array([[0.13, 0.05, 0.0], [0.13, -0.05, 0.0], [-0.07, 0.05, 0.0], [-0.07, -0.05, 0.0]])
+    fz = np.array([50.0, 30.0, 20.0, 60.0])
+    cop = (fz[:, None] * corners).sum(axis=0) / fz.sum()
+    A, b = cop_task(corners, cop)
+    f = np.zeros(12)
+    f[2::3] = fz
+    np.testing.assert_allclose(A @ f, b, atol=1e-12)
+    A2, _ = cop_task(corners, cop + np.array([0.01, 0.0, 0.0]))
+    # about a point 1 cm ahead: (r x f)_y = r_z f_x - r_x f_z with r_x 1 cm shorter, +0.01 sum f_z
+    assert (A2 @ f)[1] == pytest.approx(fz.sum() * 0.01) and (A2 @ f)[0] == pytest.approx(0.0, abs=1e-12)
+
+
+def test_centroidal_force_is_mass_times_acceleration_plus_gravity():
+    A, b = centroidal_force_task(3, 31.46, np.array([0.5, -0.2, 1.0]), 9.81)
+    f = np.tile(b / 3, 3)
+    np.testing.assert_allclose(A @ f, [31.46 * 0.5, -31.46 * 0.2, 31.46 * 10.81])
+
+
+def test_floating_base_rows_and_torques_are_the_equations_of_motion(rng):
+    """For qdd from M qdd + h = S^T tau + J_c^T f (any tau, f), the floating-base rows hold and the
+    actuator torques come back as tau."""
+    nv, k = 8, 2
+    M, h, Jc = random_dynamics(rng, nv, k)
+    dofs = np.arange(6, nv)
+    tau = rng.normal(size=nv - 6)
+    f = rng.normal(size=3 * k)
+    S_tau = np.zeros(nv)
+    S_tau[dofs] = tau
+    qdd = np.linalg.solve(M, S_tau + Jc.T @ f - h)
+    x = np.concatenate([qdd, f])
+    A, b = floating_base_dynamics(M, h, Jc)
+    np.testing.assert_allclose(A @ x, b, atol=1e-10)
+    T, t = actuator_torques(M, h, Jc, dofs)
+    np.testing.assert_allclose(T @ x + t, tau, atol=1e-10)
+    G, hv = torque_limits(T, t, np.column_stack([tau - 0.1, tau + 0.1]))
+    assert np.all(G @ x <= hv)
+    G, hv = torque_limits(T, t, np.column_stack([tau + 0.1, tau + 0.2]))
+    assert np.any(G @ x > hv)
+
+
+def test_no_contact_motion_is_zero_foot_acceleration(rng):
+    J, dJ_qd = rng.normal(size=(3, 8)), rng.normal(size=3)
+    A, b = no_contact_motion(J, dJ_qd, 6)
+    qdd = np.linalg.lstsq(J, -dJ_qd, rcond=None)[0]
+    np.testing.assert_allclose(A @ np.concatenate([qdd, np.zeros(6)]), b, atol=1e-12)
+
+
+def test_joint_range_bound_reaches_the_limit_exactly_at_the_horizon():
+    """At the upper acceleration bound, q + qd T + qdd T^2 / 2 lands exactly on the upper limit."""
+    q, qd, T = np.array([0.2, -0.5]), np.array([1.0, 0.3]), 0.1
+    rng_ = np.array([[-1.0, 0.5], [-0.6, 1.0]])
+    G, h = joint_range_limits(4, np.array([2, 3]), q, qd, rng_, np.array([True, True]), T)
+    hi, lo = h[:2], -h[2:]
+    np.testing.assert_allclose(q + qd * T + 0.5 * hi * T**2, rng_[:, 1])
+    np.testing.assert_allclose(q + qd * T + 0.5 * lo * T**2, rng_[:, 0])
+    _, h_free = joint_range_limits(4, np.array([2, 3]), q, qd, rng_, np.array([False, False]), T)
+    assert np.all(h_free == 1e4)
+
+
+def test_orientation_task_is_a_pd_on_the_angles(rng):
+    J, dJ_qd, qd = np.eye(3), np.zeros(3), np.zeros(3)
+    _, b = orientation_task(J, dJ_qd, qd, np.array([0.1, -0.2, 0.05]), np.zeros(3), np.zeros(3), np.zeros(3), 400.0, 40.0)
+    np.testing.assert_allclose(b, [-40.0, 80.0, -20.0])
+
+
+def test_problem_composes_tasks_and_constraints():
+    """min |x - b|^2 over x in R^2 (one task on all of x) s.t. x_0 + x_1 = 1 and x_1 <= 0.2: the
+    projection (0.8, 0.2) of b = (1, 1)."""
+    qp = WholeBodyProblem(nv=2, n_points=0, regularization=1e-12)
+    qp.add_task("target", np.eye(2), np.array([1.0, 1.0]), 1.0, on="x")
+    qp.add_equality("sum", np.array([[1.0, 1.0]]), np.array([1.0]))
+    qp.add_inequality("cap", np.array([[0.0, 1.0]]), np.array([0.2]))
+    np.testing.assert_allclose(qp.solve("daqp"), [0.8, 0.2], atol=1e-8)
+    assert qp.tasks == ["target"]
