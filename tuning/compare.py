@@ -22,6 +22,7 @@ import numpy as np
 from nmpc.exceptions import ConfigError
 
 from .evaluate import add_sweep_arguments, evaluate, spec_from_args
+from .executor import make_executor
 from .report import plot_polar, plot_success_vs_force
 from .sweep import bootstrap_ci
 
@@ -83,8 +84,13 @@ def main(argv: list[str] | None = None) -> int:
         summaries = [json.loads(Path(p).read_text()) for p in args.summaries]
         if not args.summaries:
             spec = spec_from_args(args)
-            for c in args.controllers:
-                summaries.append(evaluate(c, spec, out / _slug(c), args.workers, not args.quiet))
+            executor = make_executor(args.executor, args.workers, args.address)
+            try:
+                for c in args.controllers:
+                    summaries.append(evaluate(c, spec, out / _slug(c), args.workers, not args.quiet, executor,
+                                              args.full_grid))
+            finally:
+                executor.close()
     except (ConfigError, ValueError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2

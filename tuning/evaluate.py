@@ -20,8 +20,10 @@ import gymnasium as gym
 
 from nmpc.exceptions import ConfigError
 
+from .cells import CellStore
+from .executor import add_executor_arguments, make_executor
 from .report import plot_polar, plot_success_vs_force, save_summary, summarize, write_csv
-from .sweep import SweepSpec, parse_forces, run_sweep
+from .sweep import SweepSpec, parse_forces, sweep_cells
 
 
 def add_sweep_arguments(parser: argparse.ArgumentParser) -> None:
@@ -33,8 +35,11 @@ def add_sweep_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--onset-base", type=float, default=2.0, help="first push onset, s (then spread over a gait cycle)")
     parser.add_argument("--direction-offset", type=float, default=0.0, help="rotate the directions by this, deg")
-    parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument("--full-grid", action="store_true",
+                        help="simulate every cell (for the success-vs-force curves); default: each (direction, onset) "
+                             "column stops at its first fall, all the largest recovered push needs")
     parser.add_argument("--quiet", action="store_true")
+    add_executor_arguments(parser)
 
 
 def spec_from_args(args) -> SweepSpec:
@@ -49,14 +54,20 @@ def spec_from_args(args) -> SweepSpec:
                      direction_offset_deg=args.direction_offset)
 
 
-def evaluate(controller: str, spec: SweepSpec, out: Path, workers: int = 2, progress: bool = True) -> dict:
+def evaluate(controller: str, spec: SweepSpec, out: Path, workers: int = 2, progress: bool = True,
+             executor=None, full_grid: bool = False) -> dict:
+    """Run (or resume, from ``out/cells.jsonl``) the sweep and write its summary, CSV and plots."""
     start = time.perf_counter()
-    success = run_sweep(spec, controller, workers, progress)
-    summary = summarize(spec, success, controller, time.perf_counter() - start)
+    store = CellStore(out, spec, controller)
+    if store.reused and progress:
+        print(f"{out}: reusing {store.reused} finished episodes of this sweep", file=sys.stderr)
+    outcome = sweep_cells(spec, controller, executor, full_grid, store, progress, workers)
+    summary = summarize(spec, outcome.success, controller, time.perf_counter() - start, outcome.simulated, full_grid)
+    summary["episodes_reused"] = outcome.reused
     out.mkdir(parents=True, exist_ok=True)
     save_summary(summary, out / "summary.json")
     env = gym.make(spec.env_id, **dict(spec.env_kwargs))
-    write_csv(spec, success, out / "results.csv", env.unwrapped.sim.gait.step_duration)
+    write_csv(spec, outcome.success, out / "results.csv", env.unwrapped.sim.gait.step_duration, outcome.simulated)
     env.close()
     plot_success_vs_force([summary], out / "success_vs_force.png")
     plot_polar([summary], out / "max_force_polar.png")
@@ -71,13 +82,18 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     try:
         spec = spec_from_args(args)
-        summary = evaluate(args.controller, spec, Path(args.out), args.workers, not args.quiet)
+        executor = make_executor(args.executor, args.workers, args.address)
+        try:
+            summary = evaluate(args.controller, spec, Path(args.out), args.workers, not args.quiet, executor, args.full_grid)
+        finally:
+            executor.close()
     except (ConfigError, ValueError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
     m = summary["max_recoverable_force_N"]["overall"]
     print(f"{args.controller}: max recoverable force {m['mean']:.1f} N (95% CI {m['ci95'][0]:.1f}-{m['ci95'][1]:.1f}), "
-          f"success {summary['success_rate']['overall']:.3f}, {summary['episodes']} episodes in {summary['wall_time_s']:.0f} s")
+          f"success {summary['success_rate']['overall']:.3f}, {summary['episodes']} episodes ({summary['episodes_reused']} reused) "
+          f"in {summary['wall_time_s']:.0f} s")
     return 0
 
 

@@ -16,7 +16,8 @@ import numpy as np  # noqa: E402
 from .sweep import SweepSpec, bootstrap_ci, max_recoverable, wilson  # noqa: E402
 
 
-def summarize(spec: SweepSpec, success: np.ndarray, controller: str, seconds: float) -> dict:
+def summarize(spec: SweepSpec, success: np.ndarray, controller: str, seconds: float,
+              simulated: np.ndarray | None = None, full_grid: bool = True) -> dict:
     mrf = max_recoverable(success, spec.forces)  # (directions, phases)
     rng = np.random.default_rng(spec.seed)
     per_dir = {}
@@ -44,18 +45,24 @@ def summarize(spec: SweepSpec, success: np.ndarray, controller: str, seconds: fl
         "max_recoverable_force_N": {"overall": {"mean": float(mrf.mean()), "ci95": [lo, hi]}, "per_direction": per_dir},
         "success_rate": {"overall": float(success.mean()), "per_force": rates},
         "seeds": {"base": spec.seed, "episode_seed": "base + 1000 * direction_index + phase_index"},
-        "episodes": int(success.size),
+        "episodes": int(success.size if simulated is None else simulated.sum()),
+        "mode": "full-grid" if full_grid else "search (each column stops at its first fall; the forces above it "
+                                              "count as failures in success_rate)",
         "wall_time_s": seconds,
     }
 
 
-def write_csv(spec: SweepSpec, success: np.ndarray, path: Path, step_duration: float) -> None:
+def write_csv(spec: SweepSpec, success: np.ndarray, path: Path, step_duration: float,
+              simulated: np.ndarray | None = None) -> None:
+    """One row per simulated episode."""
     with open(path, "w", newline="") as f:
         w = csv.writer(f)
         w.writerow(["force_N", "direction_deg", "phase_index", "onset_s", "seed", "success"])
         for fi, F in enumerate(spec.forces):
             for d in range(spec.directions):
                 for p in range(spec.phases):
+                    if simulated is not None and not simulated[fi, d, p]:
+                        continue
                     w.writerow([F, round(math.degrees(spec.direction(d)), 3), p, round(spec.onset(p, step_duration), 4),
                                 spec.seed + 1000 * d + p, int(success[fi, d, p])])
 

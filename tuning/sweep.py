@@ -10,7 +10,6 @@ with a 95 % bootstrap confidence interval over phases.
 from __future__ import annotations
 
 import math
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 
 import gymnasium as gym
@@ -63,45 +62,100 @@ def run_episode(env, controller, push: dict, seed: int) -> tuple[bool, float]:
             return not info["fallen"], float(info["time"])
 
 
-def _worker(args) -> list[tuple[int, int, int, bool, float]]:
-    spec, controller_spec, cells = args
+#: Per worker process: (env, controller) per (env id, kwargs, controller), built once.
+_EPISODE_CACHE: dict = {}
+
+
+def run_cell(spec: SweepSpec, controller_spec: str, f: int, d: int, p: int) -> tuple[bool, float]:
+    """One episode of the sweep: force ``f``, direction ``d``, onset phase ``p`` (its own seed)."""
     from .controllers import load_controller
 
-    env = gym.make(spec.env_id, **dict(spec.env_kwargs))
-    controller = load_controller(controller_spec, env.action_space.shape[0], spec.env_id)
+    key = (spec.env_id, spec.env_kwargs, controller_spec)
+    if key not in _EPISODE_CACHE:
+        env = gym.make(spec.env_id, **dict(spec.env_kwargs))
+        _EPISODE_CACHE[key] = (env, load_controller(controller_spec, env.action_space.shape[0], spec.env_id))
+    env, controller = _EPISODE_CACHE[key]
     T = env.unwrapped.sim.gait.step_duration
-    out = []
-    for f, d, p in cells:
-        angle = spec.direction(d)
-        F = spec.forces[f]
-        push = {"time": spec.onset(p, T), "duration": spec.duration,
-                "force": [F * math.cos(angle), F * math.sin(angle), 0.0]}
-        ok, t_end = run_episode(env, controller, push, spec.seed + 1000 * d + p)
-        out.append((f, d, p, ok, t_end))
-    env.close()
-    return out
+    angle = spec.direction(d)
+    F = spec.forces[f]
+    push = {"time": spec.onset(p, T), "duration": spec.duration,
+            "force": [F * math.cos(angle), F * math.sin(angle), 0.0]}
+    return run_episode(env, controller, push, spec.seed + 1000 * d + p)
 
 
-def run_sweep(spec: SweepSpec, controller_spec: str, workers: int = 2, progress: bool = True) -> np.ndarray:
-    """Success array of shape (forces, directions, phases)."""
-    cells = spec.cells()
-    chunks = [cells[i::max(workers * 8, 1)] for i in range(max(workers * 8, 1))]
-    chunks = [c for c in chunks if c]
-    success = np.zeros((len(spec.forces), spec.directions, spec.phases), bool)
-    with tqdm(total=len(cells), desc=f"sweep {controller_spec}", unit="episode", disable=not progress) as bar:
-        if workers <= 1:
-            results = (_worker((spec, controller_spec, c)) for c in chunks)
-            for res in results:
-                for f, d, p, ok, _ in res:
-                    success[f, d, p] = ok
-                bar.update(len(res))
-        else:
-            with ProcessPoolExecutor(workers) as pool:
-                for res in pool.map(_worker, [(spec, controller_spec, c) for c in chunks]):
-                    for f, d, p, ok, _ in res:
-                        success[f, d, p] = ok
-                    bar.update(len(res))
-    return success
+@dataclass
+class SweepOutcome:
+    """Success per cell (forces, directions, phases); ``simulated`` marks the cells run (the
+    search mode skips the forces above a column's first fall: they count as failures)."""
+
+    success: np.ndarray
+    simulated: np.ndarray
+    reused: int = 0
+    ran: int = 0
+
+
+def sweep_cells(spec: SweepSpec, controller_spec: str, executor=None, full_grid: bool = False, store=None,
+                progress: bool = True, workers: int = 2) -> SweepOutcome:
+    """Run the sweep's cells on ``executor`` (default: a local pool of ``workers``).
+
+    ``full_grid``: every cell; otherwise each (direction, phase) column runs its forces upwards
+    and stops at its first fall, which is all the largest recovered push needs. ``store``
+    (a :class:`~tuning.cells.CellStore`) provides the cells already done and receives each new
+    one as it finishes.
+    """
+    from .executor import LocalExecutor
+
+    shape = (len(spec.forces), spec.directions, spec.phases)
+    success = np.zeros(shape, bool)
+    simulated = np.zeros(shape, bool)
+    known = dict(store.cells) if store is not None else {}
+    for (f, d, p), (ok, _) in known.items():
+        success[f, d, p], simulated[f, d, p] = ok, True
+    n_forces = len(spec.forces)
+
+    def next_in_column(f: int, d: int, p: int) -> list[tuple]:
+        """The first force of a column from ``f`` up that is not known yet (none after a fall)."""
+        while f < n_forces:
+            if (f, d, p) not in known:
+                return [(spec, controller_spec, f, d, p)]
+            if not known[(f, d, p)][0]:
+                return []
+            f += 1
+        return []
+
+    if full_grid:
+        todo = [(spec, controller_spec, f, d, p) for f, d, p in spec.cells() if (f, d, p) not in known]
+        more = None
+    else:
+        todo = [a for d in range(spec.directions) for p in range(spec.phases) for a in next_in_column(0, d, p)]
+
+        def more(args, result):
+            _, _, f, d, p = args
+            return next_in_column(f + 1, d, p) if result[0] else []
+
+    own = executor is None
+    executor = executor or LocalExecutor(workers)
+    ran = 0
+    try:
+        with tqdm(total=len(todo) if full_grid else None, desc=f"sweep {controller_spec}", unit="episode",
+                  disable=not progress) as bar:
+            for (_, _, f, d, p), (ok, t_end) in executor.run(run_cell, todo, more=more):
+                success[f, d, p], simulated[f, d, p] = ok, True
+                known[(f, d, p)] = (ok, t_end)
+                if store is not None:
+                    store.add((f, d, p), ok, t_end)
+                ran += 1
+                bar.update(1)
+    finally:
+        if own:
+            executor.close()
+    return SweepOutcome(success, simulated, reused=len(known) - ran, ran=ran)
+
+
+def run_sweep(spec: SweepSpec, controller_spec: str, workers: int = 2, progress: bool = True,
+              full_grid: bool = True, executor=None) -> np.ndarray:
+    """Success array of shape (forces, directions, phases) (every cell by default)."""
+    return sweep_cells(spec, controller_spec, executor, full_grid, None, progress, workers).success
 
 
 def max_recoverable(success: np.ndarray, forces: tuple[float, ...]) -> np.ndarray:

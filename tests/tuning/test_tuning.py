@@ -126,7 +126,7 @@ def test_tiny_evaluate_and_compare(tmp_path):
     from tuning.compare import main as compare_main
 
     const = ConstantController(np.array([0.0, 0.0, 0.0, -0.5, 0.0], np.float32), "stepping-down").save(tmp_path / "c.json")
-    args = ["--forces", "0:200:100", "--directions", "2", "--phases", "1", "--workers", "1", "--quiet"]
+    args = ["--forces", "0:200:100", "--directions", "2", "--phases", "1", "--workers", "1", "--quiet", "--full-grid"]
     assert compare_main(["--controllers", "hand-tuned", str(const), "--out", str(tmp_path / "cmp")] + args) == 0
     out = tmp_path / "cmp"
     for f in ("comparison.md", "comparison.json", "success_vs_force.png", "max_force_polar.png",
