@@ -23,7 +23,6 @@ import argparse
 import json
 import math
 import time
-from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 import numpy as np
@@ -33,6 +32,8 @@ from ipf_env.coman.simulation import ComanSimulation
 from ipf_env.ipf.simulation import IPFSimulation
 from ipf_env.scenarios.config import load_scenario
 from ipf_env.scenarios.pushes import Push
+from tuning.cells import ResultStore
+from tuning.executor import add_executor_arguments, make_executor
 
 CONFIGS = {"ablation_ankle": "ankle", "ablation_ankle_hip": "ankle + hip", "finite_feet": "ankle + hip + stepping + height"}
 PAPER_N = {"ablation_ankle": 100, "ablation_ankle_hip": 125, "finite_feet": 155}
@@ -78,7 +79,7 @@ def scan(plant: str, nmpc: str, onset: float, forces: list[float], extra: int = 
     return outcomes
 
 
-def _scan(args):
+def _scan(*args):
     return scan(*args)
 
 
@@ -167,7 +168,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--max-force", type=float, default=320.0, help="largest force of the grid, N")
     parser.add_argument("--onsets", default="2.0:2.8:0.05", help="a:b:step or a,b,c (simulation clock, s)")
     parser.add_argument("--plants", default="coman,ipf")
-    parser.add_argument("--workers", type=int, default=2)
+    add_executor_arguments(parser)
     parser.add_argument("--tracking", default="{}", help="COMAN tracking options as YAML/JSON, e.g. "
                         "'{controller: wbc, weight_shift_duration: 0, start_moving: true}' (the whole-body QP)")
     parser.add_argument("--plot-only", metavar="JSON", help="redraw push_table.png from a saved push_table.json")
@@ -189,13 +190,29 @@ def main(argv: list[str] | None = None) -> int:
     if not isinstance(tracking, dict):
         parser.error(f"--tracking must be a mapping, got {args.tracking!r}")
     jobs = [(p, n, o, forces, 2, tracking) for p in plants for n in CONFIGS for o in onsets]
+    out = Path(args.out)
+    # resumable: each finished scan is appended to scans.jsonl; a rerun simulates only the rest
+    store = ResultStore(out / "scans.jsonl", {"forces": forces, "tracking": tracking, "extra": 2})
+    key = lambda j: f"{j[0]}|{j[1]}|{j[2]!r}"  # noqa: E731
+    todo = [j for j in jobs if key(j) not in store.results]
+    if store.reused:
+        print(f"{out}: reusing {store.reused} finished scans, {len(todo)} to run")
     start = time.perf_counter()
-    with ProcessPoolExecutor(args.workers) as pool:
-        results = list(tqdm(pool.map(_scan, jobs), total=len(jobs), desc="force scans", unit="scan"))
+    executor = make_executor(args.executor, args.workers, args.address)
+    try:
+        with tqdm(total=len(todo), desc="force scans", unit="scan") as bar:
+            for job, outcomes in executor.run(_scan, todo):
+                store.add(key(job), [[f, ok] for f, ok in outcomes.items()])
+                bar.update(1)
+    finally:
+        executor.close()
     wall = time.perf_counter() - start
     runs: dict = {}
-    for (p, n, o, *_), outcomes in zip(jobs, results):
-        runs.setdefault(p, {}).setdefault(n, {})[o] = outcomes
+    results = []
+    for j in jobs:
+        outcomes = {float(f): bool(ok) for f, ok in store.results[key(j)]}
+        runs.setdefault(j[0], {}).setdefault(j[1], {})[j[2]] = outcomes
+        results.append(outcomes)
     n_runs = sum(len(r) for r in results)
     table: dict = {"onsets_s": onsets, "force_step_N": args.step, "wall_s": wall, "tracking": tracking, "plants": {}}
     lines = ["| strategies (config) | paper | plant | at 2.4 s (mid-step) | mean over onsets (95 % CI) | "
@@ -223,11 +240,10 @@ def main(argv: list[str] | None = None) -> int:
     lines.append(f"\nHip (flywheel) authority bound: I_y theta_max / (m h) = {bound['inertia_y']:.4g} * "
                  f"{bound['pitch_max_rad']:.4f} / (m h) = {1000 * bound['dcm_m']:.1f} mm of DCM = "
                  f"{bound['force_N']:.1f} N of a 0.1 s push")
-    out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     (out / "push_table.json").write_text(json.dumps(table, indent=2))
     lines.append(f"\n{n_runs} runs, {len(onsets)} onsets {onsets[0]}..{onsets[-1]} s, {args.step:g} N grid, "
-                 f"{wall:.0f} s wall on {args.workers} workers")
+                 f"{wall:.0f} s wall ({args.executor} executor, {args.workers} workers; {store.reused} scans reused)")
     (out / "push_table.md").write_text("\n".join(lines) + "\n")
     plot_table(table, out / "push_table.png")
     print("\n".join(lines))

@@ -20,6 +20,8 @@ from tqdm.auto import tqdm
 from ipf_env.ipf.simulation import run_ipf
 from ipf_env.scenarios.config import load_scenario
 from ipf_env.scenarios.pushes import Push
+from tuning.cells import ResultStore
+from tuning.executor import add_executor_arguments, make_executor
 
 VARIANTS = {
     "paper (N_s=3, min rule, replan 0.1 s)": ({"max_iterations": 3, "termination": "min"}, 0.1),
@@ -48,23 +50,36 @@ def largest_fraction(scenario, plant: str, hi: float = 2.0, tol: float = 0.01) -
     return lo
 
 
+def variant_fraction(scenario_name: str, name: str, plant: str) -> dict:
+    """One variant's bisection (a task of the executor)."""
+    sqp, replan = VARIANTS[name]
+    base = load_scenario(scenario_name)
+    sc = base.model_copy(update={"replan_period": replan, "nmpc_overrides": {**base.nmpc_overrides, "sqp": sqp}})
+    start = time.perf_counter()
+    frac = largest_fraction(sc, plant)
+    return {"fraction": frac, "force_N": [frac * f for f in base.pushes[0].force], "search_s": time.perf_counter() - start}
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", required=True)
     parser.add_argument("--plant", default="ipf", choices=["ipf", "ipf_ideal"])
     parser.add_argument("--scenario", default="fig3_finite_feet")
+    add_executor_arguments(parser)
     args = parser.parse_args(argv)
-    base = load_scenario(args.scenario)
-    rows = {}
-    for name, (sqp, replan) in tqdm(VARIANTS.items(), desc="variants"):
-        sc = base.model_copy(update={"replan_period": replan,
-                                     "nmpc_overrides": {**base.nmpc_overrides, "sqp": sqp}})
-        start = time.perf_counter()
-        frac = largest_fraction(sc, args.plant)
-        rows[name] = {"fraction": frac, "force_N": [frac * f for f in base.pushes[0].force],
-                      "search_s": time.perf_counter() - start}
     out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
+    # resumable: each finished variant is appended to variants.jsonl
+    store = ResultStore(out / "variants.jsonl", {"scenario": args.scenario, "plant": args.plant})
+    todo = [(args.scenario, name, args.plant) for name in VARIANTS if name not in store.results]
+    executor = make_executor(args.executor, args.workers, args.address)
+    try:
+        with tqdm(total=len(todo), desc="variants") as bar:
+            for (_, name, _), row in executor.run(variant_fraction, todo):
+                store.add(name, row)
+                bar.update(1)
+    finally:
+        executor.close()
+    rows = {name: store.results[name] for name in VARIANTS}
     (out / "fraction.json").write_text(json.dumps({"plant": args.plant, "variants": rows}, indent=2))
     lines = [f"| variant ({args.plant}) | largest fraction of the Fig. 3 push | force [N] |", "|---|---|---|"]
     for name, r in rows.items():

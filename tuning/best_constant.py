@@ -14,7 +14,6 @@ import argparse
 import json
 import sys
 import time
-from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 import gymnasium as gym
@@ -22,11 +21,12 @@ import numpy as np
 
 import ipf_env  # noqa: F401
 
+from .cells import ResultStore
 from .controllers import ConstantController, shipped
+from .executor import add_executor_arguments, make_executor
 
 
-def _score_chunk(args) -> list[float]:
-    env_id, env_kwargs, action, seeds = args
+def _score_chunk(env_id: str, env_kwargs: dict, action: np.ndarray, seeds: np.ndarray) -> list[float]:
     env = gym.make(env_id, **env_kwargs)
     duration = env.unwrapped.config.episode_duration
     scores = []
@@ -41,12 +41,16 @@ def _score_chunk(args) -> list[float]:
     return scores
 
 
-def score(env_id: str, env_kwargs: dict, action: np.ndarray, seeds: np.ndarray, pool) -> float:
-    chunks = [(env_id, env_kwargs, action, c) for c in np.array_split(seeds, 2) if len(c)]
-    return float(np.mean([v for part in pool.map(_score_chunk, chunks) for v in part]))
+def score(env_id: str, env_kwargs: dict, action: np.ndarray, seeds: np.ndarray, executor, chunks: int = 2) -> float:
+    """Mean episode score of a constant action over the seeds, in ``chunks`` tasks of the executor."""
+    parts = [(env_id, env_kwargs, action, c) for c in np.array_split(seeds, chunks) if len(c)]
+    results = dict((a[3][0], r) for a, r in executor.run(_score_chunk, parts))  # chunk order, whatever finished first
+    return float(np.mean([v for a in parts for v in results[a[3][0]]]))
 
 
-def search(env_id: str, env_kwargs: dict, trials: int, episodes: int, seed: int, workers: int = 2):
+def search(env_id: str, env_kwargs: dict, trials: int, episodes: int, seed: int, executor, store=None):
+    """CMA-ES over the constant action. ``store`` (a ResultStore) keeps every evaluated score: the
+    seeded sampler proposes the same actions again on a rerun, which then reuse their scores."""
     import optuna
 
     optuna.logging.set_verbosity(optuna.logging.WARNING)
@@ -57,18 +61,26 @@ def search(env_id: str, env_kwargs: dict, trials: int, episodes: int, seed: int,
     seeds = np.arange(episodes)
     sampler = optuna.samplers.CmaEsSampler(x0={n: 0.0 for n in names}, sigma0=0.5, seed=seed)
     study = optuna.create_study(direction="maximize", sampler=sampler)
-    with ProcessPoolExecutor(workers) as pool:
-        baseline = score(env_id, env_kwargs, np.zeros(dim, np.float32), seeds, pool)
-        study.enqueue_trial({n: 0.0 for n in names})
+    def cached_score(a: np.ndarray) -> float:
+        key = json.dumps([float(v) for v in a])
+        if store is not None and key in store.results:
+            return float(store.results[key])
+        value = score(env_id, env_kwargs, a, seeds, executor)
+        if store is not None:
+            store.add(key, value)
+        return value
 
-        def objective(trial):
-            a = np.array([trial.suggest_float(n, -1.0, 1.0) for n in names], np.float32)
-            return score(env_id, env_kwargs, a, seeds, pool)
+    baseline = cached_score(np.zeros(dim, np.float32))
+    study.enqueue_trial({n: 0.0 for n in names})
 
-        from tqdm.auto import tqdm
+    def objective(trial):
+        a = np.array([trial.suggest_float(n, -1.0, 1.0) for n in names], np.float32)
+        return cached_score(a)
 
-        with tqdm(total=trials, desc="CMA-ES trials") as bar:
-            study.optimize(objective, n_trials=trials, callbacks=[lambda s, t: bar.update(1)])
+    from tqdm.auto import tqdm
+
+    with tqdm(total=trials, desc="CMA-ES trials") as bar:
+        study.optimize(objective, n_trials=trials, callbacks=[lambda s, t: bar.update(1)])
     best = np.array([study.best_params[n] for n in names], np.float32)
     return best, study, baseline, names
 
@@ -81,11 +93,21 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--episodes", type=int, default=48)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--out", help="folder of constant.json (default: the shipped one of --env)")
+    add_executor_arguments(parser)
     args = parser.parse_args(argv)
     kwargs = json.loads(args.env_kwargs)
     start = time.perf_counter()
-    best, study, baseline, names = search(args.env, kwargs, args.trials, args.episodes, args.seed)
     out = Path(args.out) if args.out else shipped(args.env, "best-constant").parent
+    # resumable: the score of every evaluated action in trials.jsonl (runs/ by default, not the package)
+    log = (Path(args.out) if args.out else Path("runs") / "best_constant" / args.env.split("/")[-1]) / "trials.jsonl"
+    store = ResultStore(log, {"env": args.env, "env_kwargs": kwargs, "episodes": args.episodes, "seed": args.seed})
+    if store.reused:
+        print(f"{log}: reusing {store.reused} evaluated actions")
+    executor = make_executor(args.executor, args.workers, args.address)
+    try:
+        best, study, baseline, names = search(args.env, kwargs, args.trials, args.episodes, args.seed, executor, store)
+    finally:
+        executor.close()
     ConstantController(best, "best-constant").save(
         out / "constant.json", env=args.env, env_kwargs=kwargs, groups=list(names), score=study.best_value,
         hand_tuned_score=baseline, trials=args.trials, training_seeds=f"0..{args.episodes - 1}",

@@ -68,3 +68,44 @@ class CellStore:
             fh.write(json.dumps({"f": f, "d": d, "p": p, "ok": bool(ok), "t_end": float(t_end)}) + "\n")
             fh.flush()
             os.fsync(fh.fileno())
+
+
+class ResultStore:
+    """Results by key in a JSON-lines file: a header naming the job, then one ``{"key", "value"}``
+    per finished unit of work (a scan, a variant, a trial), appended and synced as it finishes.
+    Reopening it with the same identity reuses the results; another identity is refused."""
+
+    def __init__(self, path: str | Path, identity: dict) -> None:
+        self.path = Path(path)
+        self.identity = json.loads(json.dumps(identity))
+        self.results: dict[str, object] = {}
+        if self.path.exists():
+            lines = self.path.read_text().splitlines()
+            try:
+                header = json.loads(lines[0])["job"]
+            except (IndexError, KeyError, json.JSONDecodeError) as e:
+                raise ConfigError(f"{self.path} is not a result file of this tool; use another --out") from e
+            if header != self.identity:
+                diff = [k for k in sorted(set(header) | set(self.identity)) if header.get(k) != self.identity.get(k)]
+                what = ", ".join(f"{k}: {header.get(k)!r} there, {self.identity.get(k)!r} now" for k in diff)
+                raise ConfigError(f"{self.path} holds another job ({what}); use another --out or delete it")
+            for line in lines[1:]:
+                try:
+                    row = json.loads(line)
+                    self.results[row["key"]] = row["value"]
+                except (json.JSONDecodeError, KeyError, TypeError):
+                    continue  # a line torn by a kill
+            text = self.path.read_text()
+            if not text.endswith("\n"):
+                self.path.write_text(text[: text.rfind("\n") + 1])
+        else:
+            self.path.parent.mkdir(parents=True, exist_ok=True)
+            self.path.write_text(json.dumps({"job": self.identity}) + "\n")
+        self.reused = len(self.results)
+
+    def add(self, key: str, value) -> None:
+        self.results[key] = value
+        with open(self.path, "a") as fh:
+            fh.write(json.dumps({"key": key, "value": value}) + "\n")
+            fh.flush()
+            os.fsync(fh.fileno())
