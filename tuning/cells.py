@@ -1,7 +1,8 @@
 """Resumable sweep output: every finished cell is appended to ``DIR/cells.jsonl`` at once.
 
-The first line names the sweep (its spec and controller); each further line is one episode
-``{"f", "d", "p", "ok", "t_end"}`` (force, direction and phase indices). Rerunning the same
+The first line names the sweep (its spec and controller); each further line is one episode,
+``{"key": "f,d,p", "value": [ok, t_end]}`` (force, direction and phase indices). The other
+long jobs keep their finished units the same way (:class:`ResultStore`). Rerunning the same
 command with the same ``--out`` reuses the cells already there and simulates the rest; a
 different sweep in the same folder is refused. A line torn by a kill is ignored.
 """
@@ -27,47 +28,24 @@ def sweep_identity(spec, controller: str) -> dict:
 
 
 class CellStore:
-    """The cells of one sweep in ``folder/cells.jsonl`` (see the module docstring)."""
+    """The cells of one sweep in ``folder/cells.jsonl`` (see the module docstring): a
+    :class:`ResultStore` keyed by ``"f,d,p"`` with ``[ok, t_end]`` values."""
 
     def __init__(self, folder: str | Path, spec, controller: str) -> None:
-        self.path = Path(folder) / FILE
-        self.identity = sweep_identity(spec, controller)
+        self._store = ResultStore(Path(folder) / FILE, {"kind": "sweep", **sweep_identity(spec, controller)})
+        self.path = self._store.path
         self.cells: dict[tuple[int, int, int], tuple[bool, float]] = {}
-        if self.path.exists():
-            self._load()
-        else:
-            self.path.parent.mkdir(parents=True, exist_ok=True)
-            self.path.write_text(json.dumps({"sweep": self.identity}) + "\n")
-        self.reused = len(self.cells)
-
-    def _load(self) -> None:
-        lines = self.path.read_text().splitlines()
-        try:
-            header = json.loads(lines[0])["sweep"]
-        except (IndexError, KeyError, json.JSONDecodeError) as e:
-            raise ConfigError(f"{self.path} is not a sweep's cell file; use another --out") from e
-        if header != self.identity:
-            diff = [k for k in sorted(set(header) | set(self.identity)) if header.get(k) != self.identity.get(k)]
-            what = ", ".join(f"{k}: {header.get(k)!r} there, {self.identity.get(k)!r} now" for k in diff)
-            raise ConfigError(f"{self.path} holds another sweep ({what}); use another --out or delete it")
-        for line in lines[1:]:
+        for key, value in self._store.results.items():
             try:
-                c = json.loads(line)
-                self.cells[(int(c["f"]), int(c["d"]), int(c["p"]))] = (bool(c["ok"]), float(c["t_end"]))
-            except (json.JSONDecodeError, KeyError, TypeError, ValueError):
-                continue  # a line torn by a kill
-        # drop a torn last line so that appends start on a line of their own
-        text = self.path.read_text()
-        if text and not text.endswith("\n"):
-            self.path.write_text(text[: text.rfind("\n") + 1])
+                f, d, p = (int(v) for v in key.split(","))
+                self.cells[(f, d, p)] = (bool(value[0]), float(value[1]))
+            except (ValueError, TypeError, IndexError):
+                continue
+        self.reused = len(self.cells)
 
     def add(self, cell: tuple[int, int, int], ok: bool, t_end: float) -> None:
         self.cells[cell] = (bool(ok), float(t_end))
-        f, d, p = cell
-        with open(self.path, "a") as fh:
-            fh.write(json.dumps({"f": f, "d": d, "p": p, "ok": bool(ok), "t_end": float(t_end)}) + "\n")
-            fh.flush()
-            os.fsync(fh.fileno())
+        self._store.add(",".join(str(int(v)) for v in cell), [bool(ok), float(t_end)])
 
 
 class ResultStore:

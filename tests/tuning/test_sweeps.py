@@ -57,7 +57,7 @@ def test_killed_sweep_resumes_with_only_the_missing_cells(tmp_path):
     done = len(cells.read_text().splitlines()) - 1
     assert 4 <= done < 12 and not (killed / "summary.json").exists()
     with open(cells, "a") as f:
-        f.write('{"f": 1, "d": ')  # what a kill in the middle of a write leaves
+        f.write('{"key": "1,0,')  # what a kill in the middle of a write leaves
     out = subprocess.run([*args, "--out", str(killed)], cwd=ROOT, capture_output=True, text=True, timeout=300)
     assert out.returncode == 0, out.stderr
     assert evaluate_main(["--controller", "hand-tuned", *SMALL, "--workers", "1", "--full-grid", "--quiet",
@@ -73,7 +73,7 @@ def test_a_changed_sweep_is_refused_in_the_same_folder(tmp_path):
     spec = SweepSpec("ipf_env/IPFPush-v0", (0.0, 100.0), 1, 1, seed=0)
     CellStore(tmp_path, spec, "hand-tuned").add((0, 0, 0), True, 6.0)
     assert CellStore(tmp_path, spec, "hand-tuned").cells == {(0, 0, 0): (True, 6.0)}
-    with pytest.raises(ConfigError, match="holds another sweep.*forces"):
+    with pytest.raises(ConfigError, match="holds another job.*forces"):
         CellStore(tmp_path, SweepSpec("ipf_env/IPFPush-v0", (0.0, 50.0), 1, 1, seed=0), "hand-tuned")
     with pytest.raises(ConfigError, match="controller"):
         CellStore(tmp_path, spec, "learned")
