@@ -17,6 +17,7 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING, Protocol
 
+import mujoco
 import numpy as np
 
 from ipf_env.coman.wbc import WholeBodyQP
@@ -109,8 +110,6 @@ class QPTracker:
 
     def solve(self) -> None:
         """Torques of the whole-body QP for the current state into ``ctrl`` (previous ones if it fails)."""
-        import mujoco
-
         sim = self.sim
         m, d = sim.model, sim.data
         mujoco.mj_forward(m, d)
