@@ -22,6 +22,9 @@ SCENES = {
     "passage": "scene_passage.xml",
 }
 
+#: The other foot of a side ("L" / "R").
+OTHER = {"L": "R", "R": "L"}
+
 LEG_JOINTS = ("HipSag", "HipLat", "HipYaw", "KneeSag", "AnkLat", "AnkSag")
 WAIST_JOINTS = ("WaistLat", "WaistSag", "WaistYaw")
 

@@ -23,7 +23,7 @@ import numpy as np
 from tqdm.auto import tqdm
 
 from ipf_env.coman.estimation import estimated_state
-from ipf_env.coman.model import ComanIndex, index_model, scene_path
+from ipf_env.coman.model import OTHER, ComanIndex, index_model, scene_path
 from ipf_env.coman.startup import start_moving, weight_shift
 from ipf_env.coman.trackers import Tracker, make_tracker
 from ipf_env.coman.tracking import SwingFoot, TrackingConfig, WholeBodyTracker, quintic_step, roll_pitch, swing_height
@@ -39,7 +39,6 @@ from nmpc.exceptions import ConfigError
 FALL_PELVIS_HEIGHT = 0.25  # m
 FALL_TILT = 0.7  # rad
 FALL_DISTANCE = 0.45  # m
-OTHER = {"L": "R", "R": "L"}
 
 
 def default_scene(scenario: Scenario, point_feet: bool) -> str:

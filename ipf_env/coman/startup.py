@@ -13,6 +13,7 @@ from typing import TYPE_CHECKING
 import mujoco
 import numpy as np
 
+from ipf_env.coman.model import OTHER
 from ipf_env.coman.tracking import min_jerk
 from ipf_env.scenarios.pushes import force_at
 from nmpc.gait import periodic_initial_state
@@ -20,7 +21,6 @@ from nmpc.gait import periodic_initial_state
 if TYPE_CHECKING:
     from ipf_env.coman.simulation import ComanSimulation
 
-OTHER = {"L": "R", "R": "L"}
 
 
 def weight_shift(sim: ComanSimulation, n_ticks: int) -> None:

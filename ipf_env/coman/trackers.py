@@ -20,6 +20,7 @@ from typing import TYPE_CHECKING, Protocol
 import mujoco
 import numpy as np
 
+from ipf_env.coman.model import OTHER
 from ipf_env.coman.wbc import WholeBodyQP
 from ipf_env.scenarios.protocol import ticks
 from nmpc.exceptions import ConfigError
@@ -27,7 +28,6 @@ from nmpc.exceptions import ConfigError
 if TYPE_CHECKING:
     from ipf_env.coman.simulation import ComanSimulation
 
-OTHER = {"L": "R", "R": "L"}
 
 
 class Tracker(Protocol):
