@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from functools import cached_property
 
@@ -81,7 +82,7 @@ class Plan:
 
     def interval(self, elapsed: float) -> int:
         """Index of the interval containing ``elapsed`` seconds after the plan (clipped)."""
-        return int(min(max(np.floor(elapsed / self.dt + 1e-9), 0), self.layout.n_h - 1))
+        return min(max(math.floor(elapsed / self.dt + 1e-9), 0), self.layout.n_h - 1)
 
     @cached_property
     def _interval_starts(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

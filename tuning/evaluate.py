@@ -33,7 +33,7 @@ def add_sweep_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--directions", type=int, default=8)
     parser.add_argument("--phases", type=int, default=4, help="onsets spread over one gait cycle")
     parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--onset-base", type=float, default=2.0, help="first push onset, s (then spread over a gait cycle)")
+    parser.add_argument("--onset-base", type=float, default=2.0, help="first push onset on the gait clock (s after the gait starts), then spread over a gait cycle")
     parser.add_argument("--direction-offset", type=float, default=0.0, help="rotate the directions by this, deg")
     parser.add_argument("--full-grid", action="store_true",
                         help="simulate every cell (for the success-vs-force curves); default: each (direction, onset) "

@@ -38,7 +38,7 @@ class SweepSpec:
         return 2.0 * math.pi * d / self.directions + math.radians(self.direction_offset_deg)
 
     def onset(self, p: int, step_duration: float) -> float:
-        """Onsets spread over one gait cycle (two steps)."""
+        """Onsets on the gait clock (s after the gait starts), spread over one gait cycle (two steps)."""
         return self.base_onset + 2.0 * step_duration * p / self.phases
 
 
@@ -75,10 +75,13 @@ def run_cell(spec: SweepSpec, controller_spec: str, f: int, d: int, p: int) -> t
         env = gym.make(spec.env_id, **dict(spec.env_kwargs))
         _EPISODE_CACHE[key] = (env, load_controller(controller_spec, env.action_space.shape[0], spec.env_id))
     env, controller = _EPISODE_CACHE[key]
-    T = env.unwrapped.sim.gait.step_duration
+    sim = env.unwrapped.sim
+    T = sim.gait.step_duration
     angle = spec.direction(d)
     F = spec.forces[f]
-    push = {"time": spec.onset(p, T), "duration": spec.duration,
+    # on the gait clock: the same phase of the same step on every plant (COMAN's servos start with a
+    # weight shift, the QP and the IPF plants at once)
+    push = {"time": sim.gait_start + spec.onset(p, T), "duration": spec.duration,
             "force": [F * math.cos(angle), F * math.sin(angle), 0.0]}
     return run_episode(env, controller, push, spec.seed + 1000 * d + p)
 

@@ -66,6 +66,7 @@ class ComanSimulation:
         self.ix: ComanIndex = index_model(self.model)
         self._side_geoms = {s: frozenset(int(g) for g in self.ix.foot_geoms[s]) for s in ("L", "R")}
         self._foot_geom_set = self._side_geoms["L"] | self._side_geoms["R"]
+        self._geom_masks: dict[frozenset[int], np.ndarray] = {}
         self._ceiling = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_GEOM, "ceiling")  # -1: no ceiling
         self._ceiling_geoms = frozenset((self._ceiling,)) if self._ceiling >= 0 else frozenset()
         key = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_KEY, "home")
@@ -113,6 +114,11 @@ class ComanSimulation:
     def time(self) -> float:
         """Simulation clock, s: 0 when the robot stands in ``home``; pushes use this clock."""
         return (self.tick + self.shift_ticks) * self.h
+
+    @property
+    def gait_start(self) -> float:
+        """Simulation time at which the gait starts (after the weight shift, if any), s."""
+        return self.shift_ticks * self.h
 
     @property
     def gait_time(self) -> float:
@@ -201,8 +207,11 @@ class ComanSimulation:
             d.xfrc_applied[root, :3] = force
         record = self.recording and self.plan is not None
         for _ in range(n):
+            # mj_step split around the actuator commands: the tracker sees this state's kinematics
+            # and dynamics without a second forward pass (the same step for implicitfast)
+            mujoco.mj_step1(m, d)
             tracker.before_step()
-            mujoco.mj_step(m, d)
+            mujoco.mj_step2(m, d)
             self.tick += 1
             if record and self.tick % self.record_ticks == 0 and self.tick >= 0:
                 self._record()
@@ -227,8 +236,10 @@ class ComanSimulation:
 
     def _touches(self, geoms: frozenset[int]) -> bool:
         """Whether any contact involves one of ``geoms``."""
-        d = self.data
-        return any(d.contact[i].geom1 in geoms or d.contact[i].geom2 in geoms for i in range(d.ncon))
+        mask = self._geom_masks.get(geoms)
+        if mask is None:
+            mask = self._geom_masks[geoms] = np.isin(np.arange(self.model.ngeom), list(geoms))
+        return bool(mask[self.data.contact.geom].any())
 
     def measured_cop(self) -> np.ndarray:
         """CoP of the foot-ground contact forces (xy), or the support if no contact."""
@@ -323,11 +334,12 @@ class ComanSimulation:
         if tc.com_feedback > 0.0:
             com_target = com_target + tc.com_feedback * dt * (pos[:3] - self.data.subtree_com[self.ix.root_body])
         q = self.tracker.solve(com_target, pos[3:], self.ankle_target)
-        # the planned ground reaction force m (cdd + g), at the planned CoP, on the stance foot
-        k = plan.interval(elapsed)
-        F = self.tracker.mass * (plan.com_acc[k] + np.array([0.0, 0.0, self.tracker.gravity]))
-        cop = np.array([plan.cop[k, 0], plan.cop[k, 1], self._support[2]])
-        self.tracker.feedforward({stance: (F, cop)})
+        if tc.controller == "servo":  # the whole-body QP computes its own torques
+            # the planned ground reaction force m (cdd + g), at the planned CoP, on the stance foot
+            k = plan.interval(elapsed)
+            F = self.tracker.mass * (plan.com_acc[k] + np.array([0.0, 0.0, self.tracker.gravity]))
+            cop = np.array([plan.cop[k, 0], plan.cop[k, 1], self._support[2]])
+            self.tracker.feedforward({stance: (F, cop)})
         if tc.torso_feedback > 0.0:
             # on a point contact the ankle is passive: the torso's world angle (the NMPC's flywheel)
             # is set by the stance hip alone, so that loop is closed in the world frame

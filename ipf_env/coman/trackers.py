@@ -6,18 +6,18 @@
   over each IK period, to the whole-body IK solution (plus the feed-forward torques and the
   velocity lead of :class:`~ipf_env.coman.tracking.WholeBodyTracker`).
 * ``wbc`` (:class:`QPTracker`): the torque-level whole-body QP (:mod:`ipf_env.coman.wbc`), one
-  solve every ``tracking.wbc.period``, its torques held in between.
+  solve every ``tracking.wbc.period``, joint-level feedback about its predicted motion in between.
 
 The simulation calls ``begin`` at the start of each IK period (``n`` physics steps towards the
-joint targets ``q_next``) and ``before_step`` before each physics step, and never branches on
-which tracker runs.
+joint targets ``q_next``) and ``before_step`` before each physics step (between ``mj_step1`` and
+``mj_step2``: the kinematics and dynamics of the current state are in ``data``), and never
+branches on which tracker runs.
 """
 
 from __future__ import annotations
 
 from typing import TYPE_CHECKING, Protocol
 
-import mujoco
 import numpy as np
 
 from ipf_env.coman.model import OTHER
@@ -82,7 +82,17 @@ class ServoTracker:
 
 
 class QPTracker:
-    """The torque-level whole-body QP; one solve per ``tracking.wbc.period``, torques held between."""
+    """The torque-level whole-body QP, one solve per ``tracking.wbc.period``, with joint-level
+    feedback in between.
+
+    Each solve gives the joint torques ``tau`` and accelerations ``qdd``. Until the next solve the
+    actuators apply ``tau + K_p (q_d - q) + K_d (qd_d - qd)`` with ``q_d, qd_d`` the motion the QP
+    predicted (``q_0 + qd_0 t + qdd t^2 / 2``): the QP's torques exactly at the solve, joint-level
+    feedback against the drift of held torques after it. ``K_p, K_d`` are the model's servo gains
+    times ``tracking.wbc.joint_feedback`` (0: torques held). MuJoCo computes the feedback inside
+    its step (the actuators become ``force = ctrl - K_p q - K_d qd``), so between solves a tick
+    costs one vector update; with ``implicitfast`` the damping is integrated implicitly.
+    """
 
     name = "wbc"
 
@@ -92,12 +102,32 @@ class QPTracker:
             raise ConfigError("tracking.controller = 'wbc' starts stepping at once: set "
                               f"tracking.weight_shift_duration to 0 (got {tc.weight_shift_duration})")
         self.sim = sim
-        WholeBodyQP.make_torque_motors(sim.model)  # after the IK tracker read the servo gains
-        self.qp = WholeBodyQP(sim.model, sim.ix, tc.wbc)
+        m = sim.model
+        # the servo gains (read by the IK tracker already), scaled; the actuators become
+        # force = ctrl + bias_1 q + bias_2 qd, clipped to their force range
+        self.kp = m.actuator_gainprm[:, 0] * tc.wbc.joint_feedback
+        self.kd = -m.actuator_biasprm[:, 2] * tc.wbc.joint_feedback
+        m.actuator_gainprm[:, 0] = 1.0
+        m.actuator_biasprm[:, :3] = np.column_stack([np.zeros(m.nu), -self.kp, -self.kd])
+        m.actuator_ctrllimited[:] = 0
+        self.qp = WholeBodyQP(m, sim.ix, tc.wbc)
         self.period_ticks = ticks(tc.wbc.period or sim.h, sim.h, "tracking.wbc.period")
+        # which foot each geom belongs to, as bits (L 1, R 2): a change of the feet on the ground
+        # (touchdown, lift-off) triggers a solve before the period is over
+        self._geom_bits = np.zeros(m.ngeom, dtype=np.int64)
+        for bit, side in ((1, "L"), (2, "R")):
+            self._geom_bits[sim.ix.foot_geoms[side]] = bit
+        self._feet_down = -1
+        self._coef = np.zeros((3, m.nu))  # ctrl(t) = c0 + c1 t + c2 t^2 after a solve
+        self._tau = np.zeros(m.nu)
+        self._solved_at = 0
 
     def reset(self) -> None:
-        self.sim.data.ctrl[:] = 0.0  # torques
+        self.sim.data.ctrl[:] = 0.0
+        self._feet_down = -1
+        self._solved_at = 0
+        self._coef[:] = 0.0
+        self._tau[:] = 0.0
         self.qp.reset()
 
     def begin(self, q_prev: np.ndarray, q_next: np.ndarray, n: int) -> None:
@@ -105,14 +135,21 @@ class QPTracker:
             raise RuntimeError("the whole-body QP tracks a plan: call control_step first")
 
     def before_step(self) -> None:
-        if self.sim.tick % self.period_ticks == 0:
+        sim = self.sim
+        feet_down = int(np.bitwise_or.reduce(self._geom_bits[sim.data.contact.geom], axis=None)) if sim.data.ncon else 0
+        if sim.tick - self._solved_at >= self.period_ticks or feet_down != self._feet_down or sim.tick == 0:
+            self._feet_down = feet_down
             self.solve()
+            self._solved_at = sim.tick
+        t = (sim.tick - self._solved_at) * sim.h
+        c = self._coef
+        np.add(c[0], t * (c[1] + t * c[2]), out=sim.data.ctrl)
 
     def solve(self) -> None:
-        """Torques of the whole-body QP for the current state into ``ctrl`` (previous ones if it fails)."""
+        """One QP on the current state (``mj_step1`` has run): the actuator commands until the next
+        solve. A failed QP keeps the previous torques, with the feedback holding the current motion."""
         sim = self.sim
-        m, d = sim.model, sim.data
-        mujoco.mj_forward(m, d)
+        d = sim.data
         plan = sim.plan
         pos, vel, acc = plan.sample(sim.time - plan.time)
         stance = sim.stance_side(sim.step_index)
@@ -132,8 +169,18 @@ class QPTracker:
             cop = np.array([plan.cop[k, 0], plan.cop[k, 1], sim.support[2]])
         tau = self.qp.torques(d, stance, swing, pos, vel, acc, sim.ankle_target[swing], sim.ik_ticks * sim.h,
                               sim.tracker.q_target, touching, cop)
-        if tau is not None:
-            np.clip(tau, m.actuator_ctrlrange[:, 0], m.actuator_ctrlrange[:, 1], out=d.ctrl)
+        ad, aq = self.qp.act_dof, self.qp.act_qpos
+        if tau is None:
+            tau, qdd = self._tau, np.zeros(len(ad))
+        else:
+            qdd = self.qp.last_qdd[ad]
+        lim = sim.model.actuator_forcerange
+        self._tau = np.clip(tau, lim[:, 0], lim[:, 1])
+        q0, qd0 = d.qpos[aq], d.qvel[ad]
+        kp, kd = self.kp, self.kd
+        self._coef[0] = self._tau + kp * q0 + kd * qd0
+        self._coef[1] = kp * qd0 + kd * qdd
+        self._coef[2] = 0.5 * kp * qdd
 
     def contact_point(self, side: str) -> np.ndarray | None:
         return self.qp.contact_point(self.sim.data, side) if self.qp.point_feet else None

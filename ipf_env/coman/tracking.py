@@ -6,7 +6,8 @@ foot's trajectory to the planned foothold. The pelvis is kept level, its positio
 so that the *whole-body* CoM of the kinematic model sits at the planned CoM (the CoM-pelvis
 offset is evaluated on a kinematic copy of the model), the torso is tilted by the waist
 (the upper body is the flywheel), and the legs follow by analytic IK. The joint targets go
-to MuJoCo position servos.
+to MuJoCo position servos (``controller: servo``); under the whole-body QP (the default) they are
+its weak posture reference and the swing trajectory its target.
 
 Swing foot: held on the ground for the first ``hold_fraction`` of the step (double
 support), then lifted to ``lift`` above the higher of its start and landing heights,
@@ -22,7 +23,7 @@ from typing import Literal
 
 import mujoco
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 from ipf_env.coman.ik import leg_ik, roll_pitch, waist_angles  # noqa: F401 (roll_pitch re-exported)
 from ipf_env.coman.model import ComanIndex
@@ -39,7 +40,10 @@ class TrackingConfig(BaseModel):
     hold_fraction: float = Field(0.2, ge=0.0, lt=0.8, description="fraction of the step before the swing foot lifts")
     settle_fraction: float = Field(0.2, ge=0.0, lt=0.5, description="fraction of the swing with the foot over its target")
     touchdown_depth: float = Field(0.002, ge=0.0, le=0.02, description="landing target below the terrain, m (ensures contact)")
-    weight_shift_duration: float = Field(1.2, ge=0.0, le=5.0, description="initial double-support weight shift, s (0: start stepping at once, as point feet must)")
+    weight_shift_duration: float | None = Field(
+        None, ge=0.0, le=5.0,
+        description="initial double-support weight shift, s (0: start stepping at once, as point feet must); "
+                    "None: 1.2 for the servos, 0 for the whole-body QP (which starts moving instead)")
     com_height_offset: float = Field(
         0.0, ge=-0.1, le=0.02,
         description="NMPC h_c_ref = CoM height of the home posture + this, m (negative: more knee bend)")
@@ -56,19 +60,32 @@ class TrackingConfig(BaseModel):
     innovation_low: float = Field(0.01, ge=0.0, description="DCM innovation below which the gain is state_feedback_gain, m")
     innovation_high: float = Field(0.03, gt=0.0, description="DCM innovation above which the measurement is taken whole, m")
     controller: Literal["servo", "wbc"] = Field(
-        "servo", description="servo: IK joint targets to the position servos; wbc: torque-level whole-body QP "
-                             "(coman_wbc; point feet, or box feet with corner forces and a CoP task; starts "
-                             "without a weight shift)")
+        "wbc", description="wbc: torque-level whole-body QP (ipf_env.coman.wbc; point feet, or box feet with corner "
+                           "forces and a CoP task; starts without a weight shift); servo: IK joint targets to the "
+                           "position servos")
     wbc: WBCConfig = Field(default_factory=WBCConfig, description="gains and weights of the whole-body QP")
-    start_moving: bool = Field(
-        False, description="start the gait with the CoM velocity that puts the DCM on the gait's initial offset "
-                            "(point feet, which cannot shift their weight standing)")
+    start_moving: bool | None = Field(
+        None, description="start the gait with the CoM velocity that puts the DCM on the gait's initial offset "
+                          "(as the IPF plants start; point feet cannot shift their weight standing); None: "
+                          "True for the whole-body QP, False for the servos")
     swing_land_fraction: float = Field(
         1.0, gt=0.5, le=1.0, description="the swing foot reaches the ground at this fraction of the swing")
     torso_feedback: float = Field(
         0.0, ge=0.0, le=3.0,
         description="stance hip (HipLat, HipSag) set points += this x (measured - planned) torso world roll/pitch, "
                     "rad/rad; for point feet, whose passive ankle leaves the torso's world angle to the stance hip")
+
+
+    @model_validator(mode="after")
+    def _resolve_start(self) -> TrackingConfig:
+        """The start that goes with the controller, where the file does not say: the servos shift the
+        weight for 1.2 s and then step; the QP starts stepping at once, moving (as the IPF plants)."""
+        wbc = self.controller == "wbc"
+        if self.weight_shift_duration is None:
+            object.__setattr__(self, "weight_shift_duration", 0.0 if wbc else 1.2)
+        if self.start_moving is None:
+            object.__setattr__(self, "start_moving", wbc)
+        return self
 
 
 def quintic_step(p: float, v: float, a: float, target: float, remaining: float, dt: float) -> tuple[float, float, float]:

@@ -48,6 +48,7 @@ from ipf_env.coman.qp_pieces import (
     joint_range_limits,
     level_task,
     no_contact_motion,
+    normal_force_bounds,
     orientation_task,
     point_task,
     posture_task,
@@ -87,7 +88,11 @@ class WBCConfig(BaseModel):
         0.1, ge=0.0, description="s; the joint accelerations keep every actuated joint inside its range over this "
                                  "horizon (a joint at its stop takes a constraint force the QP does not model); 0: off")
     period: float | None = Field(
-        None, gt=0.0, le=0.02, description="s between two QP solves (torques held in between); None: every physics step")
+        0.01, gt=0.0, le=0.02, description="s between two QP solves (joint-level feedback about the QP's predicted "
+                                           "motion in between); None: every physics step")
+    joint_feedback: float = Field(
+        0.3, ge=0.0, le=2.0, description="gains of that feedback, times the model's servo gains (0: torques held). "
+                                         "0 to 0.5 pass every shipped scenario at period 0.01; 1.0 falls on the stairs")
     solver: str = Field("daqp", description="qpsolvers backend")
     contacts: Literal["stance", "measured"] = Field(
         "measured", description="stance: the scheduled stance foot is the one contact; measured: the feet that "
@@ -112,9 +117,7 @@ class WholeBodyQP:
         self._q_limited = model.jnt_limited[jnt_ids].astype(bool)
         body_act = set(index.act_waist.tolist()) | set(index.act_leg["L"].tolist()) | set(index.act_leg["R"].tolist())
         self.arm = np.array([i not in body_act for i in range(model.nu)])
-        select = np.zeros((model.nu, nv))  # one row per actuated dof
-        select[np.arange(model.nu), self.act_dof] = 1.0
-        self._select_body, self._select_arms = select[~self.arm], select[self.arm]
+        self._posture_weight = np.where(self.arm, config.w_arms, config.w_posture)
         self.mass = float(model.body_subtreemass[index.root_body])
         self.gravity = float(-model.opt.gravity[2])
         self.foot_body = {s: model.site_bodyid[index.ankle_site[s]] for s in ("L", "R")}
@@ -131,7 +134,10 @@ class WholeBodyQP:
             self.box = {s: v[0] for s, v in boxes.items()}
             # the four bottom corners of the sole box, in the geom frame
             hx, hy, hz = (float(v) for v in model.geom_size[self.box["L"]])
-            self._corners = np.array([[sx * hx, sy * hy, -hz] for sx in (1, -1) for sy in (1, -1)])
+            # the four bottom corners of the sole box about the centre of its bottom face, geom frame
+            self._corners = np.array([[sx * hx, sy * hy, 0.0] for sx in (1, -1) for sy in (1, -1)])
+            self._half_height = hz
+            self._skew = np.zeros((4, 3, 3))
         else:
             raise ConfigError("tracking.controller = 'wbc' needs one sphere (point feet) or one box (finite feet) "
                               f"collision geom per foot (scene has spheres {[len(v) for v in spheres.values()]}, "
@@ -139,43 +145,32 @@ class WholeBodyQP:
         self._M = np.zeros((nv, nv))
         self._jp, self._jr = np.zeros((3, nv)), np.zeros((3, nv))
         self._jpd, self._jrd = np.zeros((3, nv)), np.zeros((3, nv))
+        self._J6 = np.zeros((6, nv))
+        self._rows = np.zeros((15, nv))  # task Jacobians: torso, pelvis, feet level, swing ankle
+        self._rows_dot = np.zeros((15, nv))
+        self._problems: dict[tuple, WholeBodyProblem] = {}  # per set of contact feet
         self._swing_side: str | None = None
         self._swing_prev = np.zeros(3)
         self._swing_vel = np.zeros(3)
+        self._swing_prev_obj = None
         self.failures = 0
         self.last_force = np.zeros(3)
+        self.last_qdd = np.zeros(nv)
 
     def reset(self) -> None:
         """Forget the swing reference and the failure count (a new episode)."""
         self.failures = 0
         self._swing_side = None
 
-    @staticmethod
-    def make_torque_motors(model: mujoco.MjModel) -> None:
-        """Turn the model's position servos into torque motors (ctrl = torque, within forcerange)."""
-        model.actuator_gainprm[:, 0] = 1.0
-        model.actuator_biasprm[:, :3] = 0.0
-        model.actuator_ctrlrange[:] = model.actuator_forcerange
-        model.actuator_ctrllimited[:] = 1
-
-    def _jac(self, d, point, body, rotational: bool = False):
-        """Translational (or rotational) Jacobian at ``point`` of ``body`` and its ``Jdot qdot``."""
-        mujoco.mj_jac(self.m, d, self._jp, self._jr, point, body)
-        mujoco.mj_jacDot(self.m, d, self._jpd, self._jrd, point, body)
+    def _jac_into(self, d, rows: slice, point, body, rotational: bool) -> None:
+        """Translational (or rotational) Jacobian at ``point`` of ``body`` into the task rows."""
+        J, dJ = self._rows[rows], self._rows_dot[rows]
         if rotational:
-            return self._jr.copy(), self._jrd @ d.qvel
-        return self._jp.copy(), self._jpd @ d.qvel
-
-    def _jac6(self, d, point, body):
-        """Both Jacobians stacked (translational rows first) and their ``Jdot qdot``, from one evaluation."""
-        mujoco.mj_jac(self.m, d, self._jp, self._jr, point, body)
-        mujoco.mj_jacDot(self.m, d, self._jpd, self._jrd, point, body)
-        return np.vstack([self._jp, self._jr]), np.concatenate([self._jpd @ d.qvel, self._jrd @ d.qvel])
-
-    def _jac_force(self, d, point, body):
-        """Translational Jacobian only: maps a contact force at ``point`` into joint space."""
-        mujoco.mj_jac(self.m, d, self._jp, None, point, body)
-        return self._jp.copy()
+            mujoco.mj_jac(self.m, d, None, J, point, body)
+            mujoco.mj_jacDot(self.m, d, None, dJ, point, body)
+        else:
+            mujoco.mj_jac(self.m, d, J, None, point, body)
+            mujoco.mj_jacDot(self.m, d, dJ, None, point, body)
 
     def contact_point(self, d, side: str) -> np.ndarray:
         """Point feet: the lowest point of the sphere; box feet: the centre of the sole's bottom."""
@@ -188,7 +183,8 @@ class WholeBodyQP:
         if self.point_feet:
             return self.contact_point(d, side)[None, :]
         g = self.box[side]
-        return d.geom_xpos[g] + self._corners @ d.geom_xmat[g].reshape(3, 3).T
+        R = d.geom_xmat[g].reshape(3, 3)
+        return d.geom_xpos[g] - self._half_height * R[:, 2] + self._corners @ R.T
 
     @staticmethod
     def _rpy(d, body) -> np.ndarray:
@@ -196,94 +192,161 @@ class WholeBodyQP:
         R = d.xmat[body].reshape(3, 3)
         return np.array([*roll_pitch(R), math.atan2(R[1, 0], R[0, 0])])
 
-    def _level_task(self, d, body, point, kp, kd):
-        """Rows and target that bring ``body`` level (roll, pitch, yaw to 0)."""
-        J, dJ = self._jac(d, point, body, rotational=True)
-        return level_task(J, dJ, d.qvel, self._rpy(d, body), kp, kd)
+    def _problem(self, feet: tuple[str, ...], stance: str) -> WholeBodyProblem:
+        """The preallocated QP for a set of contact feet (built once per set: its friction rows are
+        constant)."""
+        key = (feet, stance)
+        qp = self._problems.get(key)
+        if qp is None:
+            per_foot = 1 if self.point_feet else 4
+            k = per_foot * len(feet)
+            blocks = {"friction": 4 * k + 1 if k else 0, "torque_limits": self.m.nu, "floating_base": 6,
+                      "contacts": (3 if self.point_feet else 6) * len(feet)}
+            qp = WholeBodyProblem(self.nv, k, blocks, ("floating_base", "contacts"), self.c.regularization)
+            if k:
+                stance_points = [i for i in range(k) if feet[i // per_foot] == stance]
+                qp.set_rows("friction", *friction_pyramids(self.nv, k, self.c.friction, stance_points,
+                                                          self.c.min_normal_force))
+            self._problems[key] = qp
+        return qp
+
+    def _contacts(self, d, feet: list[str]):
+        """Per contact foot, the motion it must not have (rows, Jdot qdot), and the translational
+        Jacobian of each force point with the points: ``Jm, dJm, Jc, points``."""
+        m, qd = self.m, d.qvel
+        Jm, dJm, Jc, points = [], [], [], []
+        for side in feet:
+            body = self.foot_body[side]
+            if self.point_feet:
+                p = self.contact_point(d, side)
+                mujoco.mj_jac(m, d, self._jp, None, p, body)
+                mujoco.mj_jacDot(m, d, self._jpd, None, p, body)
+                Jm.append(self._jp.copy())
+                dJm.append(self._jpd @ qd)
+                Jc.append(Jm[-1])
+                points.append(p[None, :])
+                continue
+            g = self.box[side]
+            R = d.geom_xmat[g].reshape(3, 3)
+            r = self._corners @ R.T  # corners about the sole's centre, in the world
+            centre = d.geom_xpos[g] - self._half_height * R[:, 2]
+            corners = centre + r
+            J6 = self._J6
+            mujoco.mj_jac(m, d, J6[:3], J6[3:], centre, body)
+            mujoco.mj_jacDot(m, d, self._jpd, self._jrd, centre, body)
+            Jm.append(J6.copy())
+            dJm.append(np.concatenate([self._jpd @ qd, self._jrd @ qd]))
+            # a point of the rigid foot moves at v_c + w x (p - c): J_p = J_c - [p - c]x J_w
+            S = self._skew
+            S[:, 0, 1], S[:, 0, 2], S[:, 1, 2] = -r[:, 2], r[:, 1], -r[:, 0]
+            S[:, 1, 0], S[:, 2, 0], S[:, 2, 1] = r[:, 2], -r[:, 1], r[:, 0]
+            Jc.append((J6[:3] - S @ J6[3:]).reshape(-1, self.nv))
+            points.append(corners)
+        nv = self.nv
+        if not points:
+            return np.zeros((0, nv)), np.zeros(0), np.zeros((0, nv)), np.zeros((0, 3))
+        if len(feet) == 1:
+            return Jm[0], dJm[0], Jc[0], points[0]
+        return np.vstack(Jm), np.concatenate(dJm), np.vstack(Jc), np.vstack(points)
 
     def torques(self, d, stance: str, swing: str, ref_pos, ref_vel, ref_acc, swing_target, dt: float,
                 q_posture, touching: tuple[str, ...] | None = None, cop=None) -> np.ndarray | None:
-        """Joint torques (per actuator) for the current state ``d`` (after ``mj_forward``).
+        """Joint torques (per actuator) for the current state ``d``, or None if the QP fails.
 
-        ``touching``: the feet in contact now (used with ``contacts: measured``); ``cop``: the plan's
-        CoP in the world (3,), the target of the box feet's CoP task (ignored for point feet)."""
+        ``d`` must hold the position- and velocity-dependent quantities of its state (after
+        ``mj_step1`` or ``mj_forward``); ``touching``: the feet in contact now (used with
+        ``contacts: measured``); ``cop``: the plan's CoP in the world (3,), the target of the box
+        feet's CoP task (ignored for point feet). The joint accelerations of the solution (all
+        ``nv``) are left in :attr:`last_qdd`."""
 
         m, c, ix, nv = self.m, self.c, self.ix, self.nv
         if c.contacts == "measured" and touching is not None:
-            feet = [s for s in (stance, swing) if s in touching]
+            feet = tuple(s for s in (stance, swing) if s in touching)
         else:
-            feet = [stance]
-        points = [(side, pt) for side in feet for pt in self.contact_points(d, side)]
+            feet = (stance,)
+        qd = d.qvel
+        Jm, dJm, Jc, points = self._contacts(d, feet)
         k = len(points)
         mujoco.mj_fullM(m, d, self._M)
         # M qdd + qfrc_bias = qfrc_actuator + qfrc_passive + J_c^T f (joint damping is passive)
         M, h = self._M, d.qfrc_bias - d.qfrc_passive
-        # a contact foot does not accelerate: its point (point feet) or its 6-DoF motion (box feet)
-        motion = [self._jac(d, self.contact_point(d, side), self.foot_body[side]) if self.point_feet
-                  else self._jac6(d, self.contact_point(d, side), self.foot_body[side]) for side in feet]
-        if self.point_feet:  # the force acts at the point that must not move: the same Jacobian
-            Jc = np.vstack([J for J, _ in motion]) if k else np.zeros((0, nv))
-        else:
-            Jc = np.vstack([self._jac_force(d, pt, self.foot_body[side]) for side, pt in points]) if k else np.zeros((0, nv))
-        Jm = np.vstack([J for J, _ in motion]) if motion else np.zeros((0, nv))
-        dJm = np.concatenate([dj for _, dj in motion]) if motion else np.zeros(0)
-        qp = WholeBodyProblem(nv, k, c.regularization)
-        qd = d.qvel
+        ad = self.act_dof
+        qp = self._problem(feet, stance)
+        qp.begin()
 
-        # ---- tasks, in this order (their sum is accumulated in it) ----------------------------
+        # ---- tasks, in this order ----------------------------------------------------------
         # centroidal force from the planned CoM acceleration (m cdd = f + m g)
         mujoco.mj_subtreeVel(m, d)
         com, com_vel = d.subtree_com[ix.root_body], d.subtree_linvel[ix.root_body]
         cdd = ref_acc[:3] + c.kp_com * (ref_pos[:3] - com) + c.kd_com * (ref_vel[:3] - com_vel)
         if k:
-            qp.add_task("centroidal_force", *centroidal_force_task(k, self.mass, cdd, self.gravity), c.w_force, on="force")
+            qp.add_task("centroidal_force", qp.constant("sum_of_forces", lambda: centroidal_force_task(k, 1.0, cdd, 0.0)[0]),
+                        centroidal_force_task(k, self.mass, cdd, self.gravity)[1], c.w_force, on="force")
         if k and cop is not None and not self.point_feet and c.w_cop > 0.0:
-            qp.add_task("cop", *cop_task(np.array([pt for _, pt in points]), cop), c.w_cop, on="force")
+            qp.add_task("cop", *cop_task(points, cop), c.w_cop, on="force")
+        # the qdd tasks' Jacobians go into preallocated rows: torso 0:3, pelvis 3:6, swing foot level
+        # 6:9, swing ankle 9:12, stance foot level 12:15 (point feet, which can rotate on the ground)
+        torso, root = ix.torso_body, ix.root_body
+        rows, rows_dot = self._rows, self._rows_dot
+        self._jac_into(d, slice(0, 3), d.xpos[torso], torso, True)
+        self._jac_into(d, slice(3, 6), d.xpos[root], root, True)
+        fb = self.foot_body
+        self._jac_into(d, slice(6, 9), d.xpos[fb[swing]], fb[swing], True)
+        ankle = d.site_xpos[ix.ankle_site[swing]]
+        self._jac_into(d, slice(9, 12), ankle, fb[swing], False)
+        n_rows = 12
+        if self.point_feet or stance not in feet:  # a box foot on the ground cannot rotate: the contact rows hold it
+            self._jac_into(d, slice(12, 15), d.xpos[fb[stance]], fb[stance], True)
+            n_rows = 15
+        J, dJ_qd = rows[:n_rows], rows_dot[:n_rows] @ qd
+        b = np.empty(n_rows)
+        w = np.empty(n_rows)
         # torso world roll / pitch = the plan's flywheel angles, yaw held
-        torso = ix.torso_body
-        Jt, dJt = self._jac(d, d.xipos[torso], torso, rotational=True)
-        qp.add_task("torso", *orientation_task(Jt, dJt, qd, self._rpy(d, torso), np.array([ref_pos[3], ref_pos[4], 0.0]),
-                                               np.array([ref_vel[3], ref_vel[4], 0.0]),
-                                               np.array([ref_acc[3], ref_acc[4], 0.0]), c.kp_torso, c.kd_torso), c.w_torso)
-        # pelvis and both feet level
-        root = ix.root_body
-        qp.add_task("pelvis_level", *self._level_task(d, root, d.xipos[root], c.kp_level, c.kd_level), c.w_pelvis)
-        for side in (stance, swing):
-            qp.add_task(f"{side}_foot_level", *self._level_task(d, self.foot_body[side], d.site_xpos[ix.ankle_site[side]],
-                                                               c.kp_level, c.kd_level), c.w_feet_level)
+        b[0:3] = orientation_task(J[0:3], dJ_qd[0:3], qd, self._rpy(d, torso), np.array([ref_pos[3], ref_pos[4], 0.0]),
+                                  np.array([ref_vel[3], ref_vel[4], 0.0]), np.array([ref_acc[3], ref_acc[4], 0.0]),
+                                  c.kp_torso, c.kd_torso)[1]
+        w[0:3] = c.w_torso
+        # pelvis and feet level
+        b[3:6] = level_task(J[3:6], dJ_qd[3:6], qd, self._rpy(d, root), c.kp_level, c.kd_level)[1]
+        w[3:6] = c.w_pelvis
+        b[6:9] = level_task(J[6:9], dJ_qd[6:9], qd, self._rpy(d, fb[swing]), c.kp_level, c.kd_level)[1]
+        w[6:9] = c.w_feet_level
+        if n_rows == 15:
+            b[12:15] = level_task(J[12:15], dJ_qd[12:15], qd, self._rpy(d, fb[stance]), c.kp_level, c.kd_level)[1]
+            w[12:15] = c.w_feet_level
         # swing ankle on its trajectory; its target moves once per IK period ``dt``: the velocity
         # reference is that move over dt, held until the next one (reset when the swing side changes)
-        ankle = d.site_xpos[ix.ankle_site[swing]]
-        Js, dJs = self._jac(d, ankle, self.foot_body[swing])
-        target = np.asarray(swing_target, dtype=float)
+        target = swing_target
         if self._swing_side != swing:
             self._swing_side, self._swing_prev, self._swing_vel = swing, target.copy(), np.zeros(3)
-        elif np.any(target != self._swing_prev):
+        elif target is not self._swing_prev_obj and not np.array_equal(target, self._swing_prev):
             self._swing_vel = (target - self._swing_prev) / dt
             self._swing_prev = target.copy()
-        if swing not in feet:
-            qp.add_task("swing", *point_task(Js, dJs, qd, ankle, target, self._swing_vel, c.kp_swing, c.kd_swing),
-                        c.w_swing)
-        # weak posture reference: the whole-body IK solution
-        ad = self.act_dof
-        b = posture_task(d.qpos[self.act_qpos], qd[ad], q_posture[self.act_qpos], c.kp_posture, c.kd_posture)
-        qp.add_task("posture", self._select_body, b[~self.arm], c.w_posture)
-        qp.add_task("arms", self._select_arms, b[self.arm], c.w_arms)
+        self._swing_prev_obj = target
+        b[9:12] = point_task(J[9:12], dJ_qd[9:12], qd, ankle, target, self._swing_vel, c.kp_swing, c.kd_swing)[1]
+        w[9:12] = 0.0 if swing in feet else c.w_swing
+        qp.add_task("motion", J, b, w)
+        # weak posture reference: the whole-body IK solution; the arms firmly at home (they swing up
+        # into a low ceiling otherwise, and a point-foot robot needs them free in the QP)
+        b_post = posture_task(d.qpos[self.act_qpos], qd[ad], q_posture[self.act_qpos], c.kp_posture, c.kd_posture)
+        qp.add_joint_task("posture", ad, b_post, self._posture_weight)
 
         # ---- constraints --------------------------------------------------------------------
-        qp.add_equality("floating_base", *floating_base_dynamics(M, h, Jc))
-        qp.add_equality("contacts", *no_contact_motion(Jm, dJm, 3 * k))
-        stance_points = [i for i, (side, _) in enumerate(points) if side == stance]
-        qp.add_inequality("friction", *friction_pyramids(nv, k, c.friction, stance_points, c.min_normal_force))
+        qp.set_rows("floating_base", *floating_base_dynamics(M, h, Jc))
+        if k:
+            qp.set_rows("contacts", *no_contact_motion(Jm, dJm, 3 * k))
+            qp.add_bounds("unilateral", *normal_force_bounds(nv, k))
         Ta, ta = actuator_torques(M, h, Jc, ad)
-        qp.add_inequality("torque_limits", *torque_limits(Ta, ta, self.tau_lim))
+        qp.set_rows("torque_limits", *torque_limits(Ta, ta, self.tau_lim))
         if c.joint_limit_horizon > 0.0:
-            qp.add_inequality("joint_ranges", *joint_range_limits(qp.n, ad, d.qpos[self.act_qpos], qd[ad], self._q_range,
-                                                                 self._q_limited, c.joint_limit_horizon))
+            qp.add_bounds("joint_ranges", ad, *joint_range_limits(d.qpos[self.act_qpos], qd[ad], self._q_range,
+                                                                  self._q_limited, c.joint_limit_horizon))
         x = qp.solve(c.solver)
         if x is None:
             self.failures += 1
             return None
-        forces = x[nv:].reshape(-1, 3)
-        self.last_force = sum((f for f, (side, _) in zip(forces, points) if side == stance), np.zeros(3))  # the stance foot's
+        self.last_qdd = x[:nv]
+        # the stance foot's force (its points come first when it is in contact)
+        n_st = (1 if self.point_feet else 4) if feet and feet[0] == stance else 0
+        self.last_force = x[nv:nv + 3 * n_st].reshape(-1, 3).sum(axis=0)
         return Ta @ x + ta

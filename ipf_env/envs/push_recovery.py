@@ -62,7 +62,8 @@ class PushEnvConfig(BaseModel):
     plant: str = Field("ipf", description="ipf | ipf_ideal (IPFPush) or coman (ComanPush)")
     walking: bool = Field(False, description="walk forward with step_length instead of stepping in place")
     step_length: float = Field(0.15, ge=-0.3, le=0.3, description="step length when walking, m")
-    step_duration: float | None = Field(None, gt=0.0, le=1.0, description="T, s; default 0.8 finite / 0.2 point")
+    step_duration: float | None = Field(
+        None, gt=0.0, le=1.0, description="T, s; default 0.8 finite / 0.2 point (0.3 point feet on the robot)")
     step_width: float = Field(0.145, gt=0.05, le=0.3, description="step width, m")
     replan_period: float = Field(0.05, gt=0.0, le=0.1, description="simulated seconds per env step")
     episode_duration: float = Field(6.0, gt=0.0, le=600.0, description="simulated seconds before truncation")
@@ -71,7 +72,8 @@ class PushEnvConfig(BaseModel):
     log_range: float = Field(1.0, gt=0.0, le=4.0, description="weights span Table II x 10^[-log_range, log_range]")
     push_force_range: tuple[float, float] = Field((0.0, 200.0), description="push magnitude range, N")
     push_direction_range: tuple[float, float] = Field((-math.pi, math.pi), description="push direction range, rad (0 = +x)")
-    push_onset_range: tuple[float, float] = Field((1.5, 3.5), description="push onset range (simulation clock), s")
+    push_onset_range: tuple[float, float] = Field(
+        (1.5, 3.5), description="push onset range (simulation clock; COMAN's QP and the IPF plants start stepping at 0), s")
     push_duration_range: tuple[float, float] = Field((0.1, 0.1), description="push duration range, s")
     pushes: tuple[Push, ...] | None = Field(None, description="fixed pushes; replaces the random draw")
     alive_bonus: float = Field(1.0, ge=0.0)
@@ -79,6 +81,9 @@ class PushEnvConfig(BaseModel):
     upright_weight: float = Field(1.0, ge=0.0)
     action_weight: float = Field(0.05, ge=0.0)
     fall_penalty: float = Field(50.0, ge=0.0)
+    tracking: dict[str, Any] = Field(
+        default_factory=dict, description="ComanPush: COMAN tracking options (TrackingConfig), e.g. "
+                                          "{'controller': 'servo'}; default the whole-body QP")
     render_width: int = Field(480, ge=64, le=2048)
     render_height: int = Field(360, ge=64, le=2048)
 
@@ -124,12 +129,26 @@ class PushEnvConfig(BaseModel):
         return tuple(g[0] for g in self.groups)
 
     def scenario(self, duration: float = 60.0) -> Scenario:
-        T = self.step_duration or (0.8 if self.feet == "finite" else 0.2)
+        robot_points = self.plant == "coman" and self.feet == "point"
+        T = self.step_duration or (0.8 if self.feet == "finite" else 0.3 if robot_points else 0.2)
         gait = GaitConfig(step_duration=T, step_length=self.step_length if self.walking else 0.0,
                           step_width=self.step_width)
         nmpc = self.nmpc or ("finite_feet" if self.feet == "finite" else "point_feet")
-        return Scenario(name="push_env", nmpc=nmpc, plant=self.plant, duration=duration, gait=gait,
-                        replan_period=self.replan_period)
+        overrides, tracking = {}, dict(self.tracking)
+        if robot_points and self.nmpc is None:  # the shipped point-foot robot scenario's settings
+            overrides = COMAN_POINT_FEET["nmpc_overrides"]
+            tracking = {**COMAN_POINT_FEET["tracking"], **tracking}
+        return Scenario(name="push_env", nmpc=nmpc, nmpc_overrides=overrides, plant=self.plant, duration=duration,
+                        gait=gait, replan_period=self.replan_period, tracking=tracking)
+
+
+#: Point feet on the robot: the settings of the shipped ``coman_passage_point_feet`` scenario (hard
+#: CoP, lateral DCM bounds 2 cm inside, T = 0.3 s, a lower lift that lands at 90 % of the swing);
+#: docs/coman.md says why each is needed.
+COMAN_POINT_FEET = {
+    "nmpc_overrides": {"cop": {"soft": False}, "limits": {"dcm_margin_y": 0.02}},
+    "tracking": {"lift": 0.04, "swing_land_fraction": 0.9},
+}
 
 
 def parse_env_config(kwargs: dict[str, Any]) -> PushEnvConfig:

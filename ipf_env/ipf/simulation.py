@@ -74,6 +74,11 @@ class IPFSimulation:
     def time(self) -> float:
         return self.tick * self.h
 
+    @property
+    def gait_start(self) -> float:
+        """The gait starts with the simulation."""
+        return 0.0
+
     def reset(self, pushes: Sequence[Push] | None = None) -> None:
         """Back to the initial stance (periodic-gait DCM at rest) with the given pushes."""
         sc = self.scenario

@@ -42,6 +42,10 @@ class Simulation(Protocol):
         """Simulation clock, s (pushes and outputs use it)."""
 
     @property
+    def gait_start(self) -> float:
+        """Simulation time at which the gait starts, s (pushes in sweeps are placed from it)."""
+
+    @property
     def support(self) -> np.ndarray:
         """Position of the current stance foot (ankle), m."""
 

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import functools
 
+import mujoco
 import numpy as np
 import pytest
 
@@ -12,27 +13,31 @@ from ipf_env.scenarios.config import load_scenario, parse_scenario
 from ipf_env.scenarios.pushes import Push
 
 
-def short(duration, pushes=(), **gait):
+def short(duration, pushes=(), tracking=None, **gait):
     return parse_scenario({"nmpc": "finite_feet", "plant": "coman", "duration": duration, "replan_period": 0.05,
                            "gait": {"step_duration": 0.8, "step_length": 0.0, "step_width": 0.145, **gait},
-                           "pushes": [p.model_dump() for p in pushes]})
+                           "pushes": [p.model_dump() for p in pushes], "tracking": tracking or {}})
+
+
+SERVO = {"controller": "servo"}
 
 
 @pytest.mark.slow
 def test_stepping_in_place_does_not_fall():
-    """A few seconds of stepping in place: no fall, steps taken, the stance foot alternates."""
+    """A few seconds of stepping in place (default tracker, gait from t = 0): no fall, a step every
+    0.8 s, the stance foot alternates."""
     r = run_coman(short(4.4))
     s = r.summary
-    assert not s["fell"] and s["steps"] == 4 and s["qp_failures"] == 0
+    assert not s["fell"] and s["steps"] == 5 and s["qp_failures"] == 0 and s["wbc_failures"] == 0
     ys = [st["landed"][1] for st in r.steps]
     assert all(np.sign(ys[i]) != np.sign(ys[i + 1]) for i in range(len(ys) - 1))
     assert np.all(np.isfinite(r.trajectory["com"]))
 
 
 def test_weight_shift_ends_over_the_stance_sole_at_rest():
-    """After the 1.2 s double-support weight shift the CoM is above the first stance sole (the
+    """Servos: after the 1.2 s double-support weight shift the CoM is above the first stance sole (the
     URDF box: x in [-0.07, 0.13] m, |y| <= 0.05 m about the ankle), nearly at rest."""
-    sim = ComanSimulation(short(2.0))
+    sim = ComanSimulation(short(2.0, tracking=SERVO))
     st = sim.measured_state()
     rel = st.com[:2] - sim.support[:2]
     assert -0.07 < rel[0] < 0.13 and abs(rel[1]) < 0.05
@@ -43,11 +48,12 @@ def test_weight_shift_ends_over_the_stance_sole_at_rest():
 
 
 @pytest.mark.xfail(strict=True, reason="servo tracking error: the weight shift ends with the CoM 4.8 mm outside its "
-                   "target, 0.7 mm beyond the ankle (measured 2026-12-16); the torque-level tracker is issue 12")
+                   "target, 0.7 mm beyond the ankle (measured 2026-12-16); the default tracker (the whole-body QP) "
+                   "does not shift its weight but starts moving (test_start_moving_puts_the_dcm_on_the_gait_offset)")
 def test_weight_shift_reaches_the_initial_dcm():
-    """The weight shift's target is the periodic gait's initial DCM at rest: y = 0.0726 - w / (1 + e^{omega T})
+    """Servos: the weight shift's target is the periodic gait's initial DCM at rest: y = 0.0726 - w / (1 + e^{omega T})
     (3.6 mm inside the ankle); reached to 1 mm."""
-    sim = ComanSimulation(short(2.0))
+    sim = ComanSimulation(short(2.0, tracking=SERVO))
     st = sim.measured_state()
     assert st.com[1] == pytest.approx(0.0726 - 0.145 / (1 + np.exp(sim.omega * 0.8)), abs=0.001)
 
@@ -92,11 +98,14 @@ def _point_feet_stepping(duration, **tracking):
                                  "tracking": {**sc.tracking, **tracking}})
 
 
-def test_start_moving_puts_the_dcm_on_the_gait_offset():
-    """Point feet start in motion: measured DCM c + v / omega equals the gait's initial DCM (to 3 mm)."""
+@pytest.mark.parametrize("feet", ["point", "finite"])
+def test_start_moving_puts_the_dcm_on_the_gait_offset(feet):
+    """The whole-body QP starts in motion (point feet must; the default on finite feet, as the IPF plants
+    start): measured DCM c + v / omega equals the gait's initial DCM (to 3 mm)."""
     from nmpc.gait import periodic_initial_state
 
-    sim = ComanSimulation(_point_feet_stepping(1.0), record=False)
+    sim = ComanSimulation(_point_feet_stepping(1.0) if feet == "point" else short(1.0), record=False)
+    assert sim.tracking.controller == "wbc" and sim.gait_start == 0.0
     st = sim.measured_state()
     b0, _ = periodic_initial_state(sim.gait, sim.omega, sim.support, sim.controller.config.model.com_height)
     assert np.allclose(st.com[:2] + st.com_vel[:2] / sim.omega, b0[:2], atol=0.003)
@@ -170,20 +179,67 @@ def _unpushed_point_feet_run():
     return r.trajectory["t"], r.trajectory["com_vel"]
 
 
-def test_wbc_period_holds_the_torques_between_solves():
-    """``tracking.wbc.period``: one QP per period (torques held in between); it must be a multiple of
-    the physics step, the error names the field."""
+def test_wbc_period_and_the_joint_feedback_between_solves():
+    """``tracking.wbc.period``: one QP at least every period, and one as soon as a foot touches down or
+    lifts off; it must be a multiple of the physics step (the error names the field). The actuators
+    apply exactly the QP's torques at a solve and, between solves, those torques plus the servo gains'
+    PD about the motion the QP predicted (q0 + qd0 t + qdd t^2 / 2): MuJoCo's own actuator forces
+    checked against that formula."""
     from nmpc.exceptions import ConfigError
 
     with pytest.raises(ConfigError, match="tracking.wbc.period"):
         ComanSimulation(_point_feet_stepping(0.2, wbc={"period": 0.003}))
-    sim = ComanSimulation(_point_feet_stepping(0.2, wbc={"period": 0.004}), record=False)
-    calls = []
-    solve = sim.wbc.torques
-    sim.wbc.torques = lambda *a, **k: calls.append(sim.tick) or solve(*a, **k)
-    sim.control_step()
-    sim.control_step()
-    assert len(calls) == sim.tick // 2 and all(t % 2 == 0 for t in calls)
+    sim = ComanSimulation(_point_feet_stepping(0.6, wbc={"period": 0.008}), record=False)
+    tracker, d = sim.tracking_controller, sim.data
+    ad, aq = sim.wbc.act_dof, sim.wbc.act_qpos
+    kp = sim.tracker._kp["L"][0]  # the model's leg servo gain (600) before it became the feedback
+    solves, checked = [], 0
+    state = {}
+    solve = tracker.solve
+
+    def recorded():
+        solve()
+        solves.append((sim.tick, tracker._feet_down))
+        state.update(q0=d.qpos[aq].copy(), qd0=d.qvel[ad].copy(), qdd=sim.wbc.last_qdd[ad].copy(), tau=tracker._tau.copy())
+
+    tracker.solve = recorded
+    step2 = mujoco.mj_step2
+
+    def check(model, data):
+        nonlocal checked
+        step2(model, data)
+        t = (sim.tick - solves[-1][0]) * sim.h
+        q_d = state["q0"] + state["qd0"] * t + 0.5 * state["qdd"] * t * t
+        qd_d = state["qd0"] + state["qdd"] * t
+        # actuator_force of this step was computed at the state before integration (q, qd of step1)
+        expected = state["tau"] + tracker.kp * (q_d - q_prev[0]) + tracker.kd * (qd_d - q_prev[1])
+        lim = model.actuator_forcerange
+        np.testing.assert_allclose(data.actuator_force, np.clip(expected, lim[:, 0], lim[:, 1]), atol=1e-9)
+        checked += 1
+
+    q_prev = [None, None]
+    step1 = mujoco.mj_step1
+
+    def remember(model, data):
+        step1(model, data)
+        q_prev[0], q_prev[1] = data.qpos[aq].copy(), data.qvel[ad].copy()
+
+    import ipf_env.coman.simulation as simulation_module
+    wrapped = type("M", (), {"__getattr__": lambda self, n: getattr(mujoco, n), "mj_step1": staticmethod(remember),
+                             "mj_step2": staticmethod(check)})()
+    simulation_module.mujoco = wrapped
+    try:
+        while sim.time < 0.6 - 1e-9 and not sim.fell:
+            sim.control_step()
+    finally:
+        simulation_module.mujoco = mujoco
+    gain = sim.tracking.wbc.joint_feedback
+    assert kp == pytest.approx(600.0) and np.allclose(tracker.kp[sim.ix.act_leg["L"]], gain * 600.0)
+    ticks_ = [s[0] for s in solves]
+    assert checked == sim.tick and not sim.fell
+    assert max(np.diff(ticks_)) <= 4  # 8 ms
+    events = [b for a, b in zip(solves, solves[1:]) if b[0] - a[0] < 4]
+    assert events and all(e[1] != p[1] for p, e in zip(solves, solves[1:]) if e[0] - p[0] < 4)
 
 
 def test_wbc_needs_no_weight_shift():

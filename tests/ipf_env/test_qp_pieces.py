@@ -14,6 +14,7 @@ from ipf_env.coman.qp_pieces import (
     friction_pyramids,
     joint_range_limits,
     no_contact_motion,
+    normal_force_bounds,
     orientation_task,
     torque_limits,
 )
@@ -28,16 +29,26 @@ def random_dynamics(rng, nv=8, k=2):
 def test_friction_pyramid_accepts_the_cone_and_rejects_outside():
     nv, mu = 4, 0.7
     G, h = friction_pyramids(nv, 2, mu, stance_points=[0], min_normal=5.0)
+    index, lo, hi = normal_force_bounds(nv, 2)
+
+    def feasible(x):
+        return bool(np.all(G @ x <= h + 1e-12) and np.all(x[index] >= lo) and np.all(x[index] <= hi))
+
     x = np.zeros(nv + 6)
     x[nv:] = [1.0, -2.0, 10.0, 0.0, 0.0, 3.0]  # |f_t| <= mu f_z on both points, 10 N on the stance point
-    assert np.all(G @ x <= h + 1e-12)
+    assert feasible(x)
     x[nv] = 7.5  # f_x > 0.7 * 10
-    assert np.any(G @ x > h)
+    assert not feasible(x)
     x[nv] = 1.0
+    x[nv + 4] = -2.2  # |f_y| > 0.7 * 3 on the second point
+    assert not feasible(x)
+    x[nv + 4] = 0.0
     x[nv + 2] = 4.0  # the stance point carries less than 5 N
-    assert np.any(G @ x > h)
+    assert not feasible(x)
+    x[nv + 2] = 10.0
     x[nv + 5] = -1.0  # pulling on the ground
-    assert np.any(G @ x > h)
+    assert not feasible(x)
+    assert list(index) == [nv + 2, nv + 5]
 
 
 def test_cop_task_zero_exactly_for_forces_centred_on_the_cop():
@@ -76,10 +87,10 @@ def test_floating_base_rows_and_torques_are_the_equations_of_motion(rng):
     np.testing.assert_allclose(A @ x, b, atol=1e-10)
     T, t = actuator_torques(M, h, Jc, dofs)
     np.testing.assert_allclose(T @ x + t, tau, atol=1e-10)
-    G, hv = torque_limits(T, t, np.column_stack([tau - 0.1, tau + 0.1]))
-    assert np.all(G @ x <= hv)
-    G, hv = torque_limits(T, t, np.column_stack([tau + 0.1, tau + 0.2]))
-    assert np.any(G @ x > hv)
+    A, up, lo = torque_limits(T, t, np.column_stack([tau - 0.1, tau + 0.1]))
+    assert np.all(A @ x <= up) and np.all(A @ x >= lo)
+    A, up, lo = torque_limits(T, t, np.column_stack([tau + 0.1, tau + 0.2]))
+    assert np.any(A @ x < lo)
 
 
 def test_no_contact_motion_is_zero_foot_acceleration(rng):
@@ -93,12 +104,11 @@ def test_joint_range_bound_reaches_the_limit_exactly_at_the_horizon():
     """At the upper acceleration bound, q + qd T + qdd T^2 / 2 lands exactly on the upper limit."""
     q, qd, T = np.array([0.2, -0.5]), np.array([1.0, 0.3]), 0.1
     rng_ = np.array([[-1.0, 0.5], [-0.6, 1.0]])
-    G, h = joint_range_limits(4, np.array([2, 3]), q, qd, rng_, np.array([True, True]), T)
-    hi, lo = h[:2], -h[2:]
+    lo, hi = joint_range_limits(q, qd, rng_, np.array([True, True]), T)
     np.testing.assert_allclose(q + qd * T + 0.5 * hi * T**2, rng_[:, 1])
     np.testing.assert_allclose(q + qd * T + 0.5 * lo * T**2, rng_[:, 0])
-    _, h_free = joint_range_limits(4, np.array([2, 3]), q, qd, rng_, np.array([False, False]), T)
-    assert np.all(h_free == 1e4)
+    lo_free, hi_free = joint_range_limits(q, qd, rng_, np.array([False, False]), T)
+    assert np.all(hi_free == 1e4) and np.all(lo_free == -1e4)
 
 
 def test_orientation_task_is_a_pd_on_the_angles(rng):
@@ -107,12 +117,41 @@ def test_orientation_task_is_a_pd_on_the_angles(rng):
     np.testing.assert_allclose(b, [-40.0, 80.0, -20.0])
 
 
-def test_problem_composes_tasks_and_constraints():
-    """min |x - b|^2 over x in R^2 (one task on all of x) s.t. x_0 + x_1 = 1 and x_1 <= 0.2: the
-    projection (0.8, 0.2) of b = (1, 1)."""
-    qp = WholeBodyProblem(nv=2, n_points=0, regularization=1e-12)
-    qp.add_task("target", np.eye(2), np.array([1.0, 1.0]), 1.0, on="x")
-    qp.add_equality("sum", np.array([[1.0, 1.0]]), np.array([1.0]))
-    qp.add_inequality("cap", np.array([[0.0, 1.0]]), np.array([0.2]))
-    np.testing.assert_allclose(qp.solve("daqp"), [0.8, 0.2], atol=1e-8)
+@pytest.mark.parametrize("solver", ["daqp", "quadprog"])
+def test_problem_composes_tasks_and_constraints(solver):
+    """min |x - b|^2 over x in R^3 (one task on all of x) s.t. x_0 + x_1 = 1, 0.1 <= x_1 - x_2 <= 0.2
+    and x_2 <= -0.5: checked against the KKT conditions, solved independently by scipy's SLSQP.
+    Both backends (DAQP's own interface, qpsolvers) give it."""
+    from scipy.optimize import minimize
+
+    qp = WholeBodyProblem(nv=3, n_points=0, blocks={"band": 1, "sum": 1}, equalities=("sum",), regularization=1e-12)
+    b = np.array([1.0, 1.0, 1.0])
+    for _ in range(2):  # a second solve on the same buffers starts from nothing
+        qp.begin()
+        qp.add_task("target", np.eye(3), b, 1.0, on="x")
+        qp.set_rows("band", np.array([[0.0, 1.0, -1.0]]), np.array([0.2]), np.array([0.1]))
+        qp.set_rows("sum", np.array([[1.0, 1.0, 0.0]]), np.array([1.0]))
+        qp.add_bounds("cap", np.array([2]), np.array([-1e30]), np.array([-0.5]))
+        x = qp.solve(solver)
+    ref = minimize(lambda v: np.sum((v - b) ** 2), np.zeros(3), method="SLSQP",
+                   constraints=[{"type": "eq", "fun": lambda v: v[0] + v[1] - 1.0},
+                                {"type": "ineq", "fun": lambda v: 0.2 - (v[1] - v[2])},
+                                {"type": "ineq", "fun": lambda v: (v[1] - v[2]) - 0.1},
+                                {"type": "ineq", "fun": lambda v: -0.5 - v[2]}], tol=1e-12)
+    np.testing.assert_allclose(x, ref.x, atol=1e-6)
     assert qp.tasks == ["target"]
+
+
+def test_weighted_rows_and_joint_tasks_add_to_the_normal_equations(rng):
+    """A task with one weight per row and a selection-matrix task equal the dense sum of squares."""
+    qp = WholeBodyProblem(nv=4, n_points=0, blocks={}, equalities=(), regularization=1e-9)
+    qp.begin()
+    A, b, w = rng.normal(size=(3, 4)), rng.normal(size=3), np.array([0.5, 2.0, 1.0])
+    qp.add_task("rows", A, b, w)
+    qp.add_joint_task("joints", np.array([1, 3]), np.array([0.3, -0.2]), np.array([0.7, 0.1]))
+    S = np.zeros((2, 4))
+    S[0, 1] = S[1, 3] = 1.0
+    P = 1e-9 * np.eye(4) + A.T @ np.diag(w) @ A + S.T @ np.diag([0.7, 0.1]) @ S
+    q = -(A.T @ (w * b)) - S.T @ (np.array([0.7, 0.1]) * np.array([0.3, -0.2]))
+    np.testing.assert_allclose(qp.P, P, atol=1e-12)
+    np.testing.assert_allclose(qp.q, q, atol=1e-12)
