@@ -1,10 +1,12 @@
 """Real-time factor of the COMAN closed loop (NMPC + whole-body tracking + MuJoCo physics).
 
-    python -m benchmarks.coman_speed [--scenario coman_walk] [--repeats 3]
+    python -m benchmarks.coman_speed [--scenario coman_walk] [--repeats 3] [--trackers wbc,servo]
 
-Runs the scenario single-threaded without recording and reports simulated seconds per
-wall second, and where the time goes: NMPC solves (their own timers), MuJoCo ``mj_step``
-(timed by wrapping it), and the rest (tracking: references, IK, feed-forward, Python).
+Runs the scenario single-threaded without recording, once per tracker (``tracking.controller``),
+and Gymnasium's ``Humanoid-v5`` in the same run for scale (this machine is shared: compare the
+ratio, not the raw number). Reports simulated seconds per wall second and where the time goes:
+NMPC solves (their own timers), MuJoCo physics (``mj_step1`` + ``mj_step2``, timed by wrapping
+them), the whole-body QP (its solves, timed the same way), and the rest (references, IK, Python).
 """
 
 from __future__ import annotations
@@ -23,7 +25,7 @@ from ipf_env.scenarios.config import load_scenario  # noqa: E402
 
 
 class _TimedMujoco:
-    """Stand-in for the ``mujoco`` module inside coman_simulation that times ``mj_step``."""
+    """Stand-in for the ``mujoco`` module inside coman_simulation that times the physics step."""
 
     def __init__(self) -> None:
         self.seconds = 0.0
@@ -32,20 +34,38 @@ class _TimedMujoco:
     def __getattr__(self, name):
         return getattr(mujoco, name)
 
-    def mj_step(self, m, d):
+    def mj_step1(self, m, d):
         t = time.perf_counter()
-        mujoco.mj_step(m, d)
+        mujoco.mj_step1(m, d)
+        self.seconds += time.perf_counter() - t
+
+    def mj_step2(self, m, d):
+        t = time.perf_counter()
+        mujoco.mj_step2(m, d)
         self.seconds += time.perf_counter() - t
         self.calls += 1
 
 
-def measure(name: str) -> dict:
+def measure(name: str, tracker: str) -> dict:
     sc = load_scenario(name)
+    sc = sc.model_copy(update={"tracking": {**sc.tracking, "controller": tracker}})
     timed = _TimedMujoco()
     coman_simulation.mujoco = timed
     try:
         start = time.perf_counter()
         sim = coman_simulation.ComanSimulation(sc, record=False)
+        qp = {"s": 0.0, "n": 0}
+        if sim.wbc is not None:
+            torques = sim.wbc.torques
+
+            def timed_torques(*a, **k):
+                t = time.perf_counter()
+                out = torques(*a, **k)
+                qp["s"] += time.perf_counter() - t
+                qp["n"] += 1
+                return out
+
+            sim.wbc.torques = timed_torques
         solve_ms = 0.0
         while sim.time < sc.duration - 1e-9 and not sim.fell:
             sim.control_step()
@@ -53,19 +73,45 @@ def measure(name: str) -> dict:
         wall = time.perf_counter() - start
     finally:
         coman_simulation.mujoco = mujoco
-    return {"scenario": name, "simulated_s": sim.time, "wall_s": wall, "realtime_factor": sim.time / wall,
-            "fell": sim.fell, "nmpc_s": solve_ms / 1e3, "physics_s": timed.seconds, "mj_steps": timed.calls,
-            "tracking_and_rest_s": wall - solve_ms / 1e3 - timed.seconds}
+    return {"scenario": name, "tracker": tracker, "simulated_s": sim.time, "wall_s": wall,
+            "realtime_factor": sim.time / wall, "fell": sim.fell, "nmpc_s": solve_ms / 1e3, "physics_s": timed.seconds,
+            "mj_steps": timed.calls, "wbc_qp_s": qp["s"], "wbc_solves": qp["n"],
+            "wbc_us_per_solve": 1e6 * qp["s"] / qp["n"] if qp["n"] else None,
+            "rest_s": wall - solve_ms / 1e3 - timed.seconds - qp["s"]}
+
+
+def humanoid_v5(steps: int = 3000) -> dict:
+    """Gymnasium's Humanoid-v5 with random actions, for scale (same run, same core)."""
+    import gymnasium as gym
+
+    env = gym.make("Humanoid-v5")
+    env.action_space.seed(0)
+    env.reset(seed=0)
+    start = time.perf_counter()
+    for _ in range(steps):
+        _, _, term, trunc, _ = env.step(env.action_space.sample())
+        if term or trunc:
+            env.reset()
+    wall = time.perf_counter() - start
+    dt = env.unwrapped.dt
+    env.close()
+    return {"env": "Humanoid-v5", "realtime_factor": steps * dt / wall}
 
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--scenario", default="coman_walk")
     parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--trackers", default="wbc,servo", help="comma-separated tracking.controller values")
     args = parser.parse_args(argv)
-    runs = [measure(args.scenario) for _ in range(args.repeats)]
-    best = max(runs, key=lambda r: r["realtime_factor"])
-    print(json.dumps(best, indent=2))
+    rows = []
+    for tracker in args.trackers.split(","):
+        runs = [measure(args.scenario, tracker) for _ in range(args.repeats)]
+        rows.append(max(runs, key=lambda r: r["realtime_factor"]))
+    human = max((humanoid_v5() for _ in range(args.repeats)), key=lambda r: r["realtime_factor"])
+    for r in rows:
+        r["ratio_to_humanoid_v5"] = r["realtime_factor"] / human["realtime_factor"]
+    print(json.dumps(rows + [human], indent=2))
     return 0
 
 

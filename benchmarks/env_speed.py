@@ -4,7 +4,8 @@
 
 Random actions, default settings, resets included. Reports env steps per second and
 simulated seconds per wall second (``env.unwrapped.dt`` per step, plus the physics a reset
-simulates: COMAN's 1.2 s weight shift).
+simulates: the servo tracker's 1.2 s weight shift), and each env's ratio to Humanoid-v5 measured in
+the same run. ``ComanPush-v0`` runs twice: the default tracker (the whole-body QP) and the servos.
 """
 
 from __future__ import annotations
@@ -22,8 +23,8 @@ import gymnasium as gym  # noqa: E402
 import ipf_env  # noqa: F401,E402
 
 
-def measure(env_id: str, steps: int, seed: int = 0) -> dict:
-    env = gym.make(env_id)
+def measure(env_id: str, steps: int, seed: int = 0, **kwargs) -> dict:
+    env = gym.make(env_id, **kwargs)
     env.action_space.seed(seed)
     env.reset(seed=seed)
     start = time.perf_counter()
@@ -39,16 +40,21 @@ def measure(env_id: str, steps: int, seed: int = 0) -> dict:
                 simulated += env.unwrapped.sim.time  # the reset's simulated seconds
     wall = time.perf_counter() - start
     env.close()
-    return {"env": env_id, "steps_per_s": steps / wall, "realtime_factor": simulated / wall, "dt": env.unwrapped.dt}
+    return {"env": env_id, **({"kwargs": kwargs} if kwargs else {}), "steps_per_s": steps / wall,
+            "realtime_factor": simulated / wall, "dt": env.unwrapped.dt}
 
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--steps", type=int, default=3000)
     args = parser.parse_args(argv)
-    rows = [measure(e, args.steps) for e in ("ipf_env/IPFPush-v0", "ipf_env/ComanPush-v0")]
+    rows = [measure("ipf_env/IPFPush-v0", args.steps), measure("ipf_env/ComanPush-v0", args.steps),
+            measure("ipf_env/ComanPush-v0", args.steps, tracking={"controller": "servo"})]
     try:
-        rows.append(measure("Humanoid-v5", args.steps))
+        human = measure("Humanoid-v5", args.steps)
+        for r in rows:
+            r["ratio_to_humanoid_v5"] = r["realtime_factor"] / human["realtime_factor"]
+        rows.append(human)
     except Exception as e:  # noqa: BLE001 - report, do not hide
         rows.append({"env": "Humanoid-v5", "error": f"{type(e).__name__}: {e}"})
     print(json.dumps(rows, indent=2))

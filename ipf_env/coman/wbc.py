@@ -73,8 +73,9 @@ class WBCConfig(BaseModel):
     kp_posture: float = Field(100.0, ge=0.0)
     kd_posture: float = Field(20.0, ge=0.0)
     w_force: float = Field(0.1, ge=0.0, description="weight of the centroidal force task, per N^2")
-    w_cop: float = Field(0.1, ge=0.0, description="box feet: weight of the CoP task (moment of the contact "
-                                                  "forces about the planned CoP), per (N m)^2")
+    w_cop: float = Field(1.0, ge=0.0, description="box feet: weight of the CoP task (moment of the contact "
+                                                  "forces about the planned CoP), per (N m)^2; 1.0 recovers 45 % more "
+                                                  "on the weakest push columns than 0.1 (docs/coman.md)")
     w_torso: float = Field(1.0, ge=0.0)
     w_pelvis: float = Field(0.3, ge=0.0)
     w_swing: float = Field(10.0, ge=0.0)

@@ -143,11 +143,11 @@ class PushEnvConfig(BaseModel):
 
 
 #: Point feet on the robot: the settings of the shipped ``coman_passage_point_feet`` scenario (hard
-#: CoP, lateral DCM bounds 2 cm inside, T = 0.3 s, a lower lift that lands at 90 % of the swing);
-#: docs/coman.md says why each is needed.
+#: CoP, lateral DCM bounds 2 cm inside, T = 0.3 s, a lower lift that lands at 90 % of the swing, one
+#: QP per 4 ms); docs/coman.md says why each is needed.
 COMAN_POINT_FEET = {
     "nmpc_overrides": {"cop": {"soft": False}, "limits": {"dcm_margin_y": 0.02}},
-    "tracking": {"lift": 0.04, "swing_land_fraction": 0.9},
+    "tracking": {"lift": 0.04, "swing_land_fraction": 0.9, "wbc": {"period": 0.004}},
 }
 
 

@@ -150,6 +150,7 @@ def test_point_feet_pass_the_passage_and_climb_the_stair():
     x, y = tr["com"][:, 0], tr["com"][:, 1]
     under = (x > 0.4) & (x < 1.6)
     assert under.sum() > 100 and np.all(np.abs(y[under]) < 0.45)  # the ceiling spans |y| <= 0.5 m
+    assert np.abs(y).max() < 0.4  # lateral drift over the 14 s (measured 2026-12-16: 0.23 m with one QP per 4 ms)
     assert x[-1] > 3.0
     on_top = [st for st in r.steps if st["support"][0] > 2.1]
     assert len(on_top) > 10 and all(abs(st["support"][2] - 0.02) < 0.01 for st in on_top)
