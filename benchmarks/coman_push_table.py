@@ -5,8 +5,8 @@
 For ``ablation_ankle`` (ankle only), ``ablation_ankle_hip`` (ankle + hip) and
 ``finite_feet`` (ankle + hip + stepping + height), the push of
 ``ipf_env/configs/scenarios/coman_push_step_in_place.yaml`` (forward, 0.1 s; 2.4 s on the
-simulation clock is mid-step) is applied at every force of a ``--step`` N grid and every
-onset of ``--onsets`` (the gait starts at 1.2 s; one step is 0.8 s), on the MuJoCo COMAN and
+setup's clock is mid-step) is applied at every force of a ``--step`` N grid and every
+onset of ``--onsets`` (on that clock the gait starts at 1.2 s; one step is 0.8 s), on the MuJoCo COMAN and
 on the reduced IPF plant (same NMPC, same gait, same push on the gait clock). The largest
 recovered force of one onset is the largest grid force *with every smaller one recovered*
 (falling is not monotonic in the force on the robot: a bisection would pick either side of
@@ -37,17 +37,20 @@ from tuning.executor import add_executor_arguments, make_executor
 
 CONFIGS = {"ablation_ankle": "ankle", "ablation_ankle_hip": "ankle + hip", "finite_feet": "ankle + hip + stepping + height"}
 PAPER_N = {"ablation_ankle": 100, "ablation_ankle_hip": 125, "finite_feet": 155}
-PAPER_ONSET = 2.4  # s, simulation clock
+PAPER_ONSET = 2.4  # s, on the clock of the paper's setup
+#: The paper's setup (and the servo tracker) shifts the weight for 1.2 s before the gait starts;
+#: the table's onsets are on that clock, so 2.4 s is mid-step whichever tracker runs.
+SETUP_SHIFT = 1.2
 
 
 def recovers(plant: str, nmpc: str, force: float, onset: float, tracking: dict | None = None) -> bool:
     """One run: does the robot (or the IPF) survive the forward push of ``force`` N at ``onset``?
 
-    ``onset`` is on the clock of the scenario as shipped, whose gait starts after the default
-    tracker's weight shift; a plant or ``tracking`` without that shift (the IPF, the whole-body
-    QP) gets the push at the same gait time and runs the same gait duration."""
+    ``onset`` is on the clock of the paper's setup, whose gait starts after a 1.2 s weight shift
+    (``SETUP_SHIFT``: 2.4 s is mid-step); a plant or tracker without that shift (the IPF, the
+    whole-body QP) gets the push at the same gait time and runs the same gait duration."""
     sc = load_scenario("coman_push_step_in_place")
-    shift = sc.tracking_config().weight_shift_duration  # where the shipped gait starts
+    shift = SETUP_SHIFT
     coman = plant == "coman"
     if coman and tracking:
         sc = sc.model_copy(update={"tracking": {**sc.tracking, **tracking}})
@@ -143,10 +146,10 @@ def plot_table(table: dict, path: Path) -> None:
         ax.axvline(PAPER_ONSET, color="0.5", lw=0.8, ls=":")
         tracker = ""
         if p == "coman":
-            tracker = ", whole-body QP" if table.get("tracking", {}).get("controller") == "wbc" else ", servo tracker"
+            tracker = ", servo tracker" if table.get("tracking", {}).get("controller") == "servo" else ", whole-body QP"
         ax.set_title(f"{p}{tracker}: largest recovered forward push (0.1 s), {table['force_step_N']:g} N grid",
                      fontsize=10)
-        ax.set_xlabel("push onset on the simulation clock [s] (one step: 0.8 s; dashed: paper)")
+        ax.set_xlabel("push onset, gait start at 1.2 s [s] (one step: 0.8 s; dashed: paper)")
         ax.legend(fontsize=7.5, loc="upper left")
     axes[0][0].set_ylabel("force [N]")
     fig.tight_layout()
@@ -166,7 +169,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--out", required=True)
     parser.add_argument("--step", type=float, default=5.0, help="force grid step, N")
     parser.add_argument("--max-force", type=float, default=320.0, help="largest force of the grid, N")
-    parser.add_argument("--onsets", default="2.0:2.8:0.05", help="a:b:step or a,b,c (simulation clock, s)")
+    parser.add_argument("--onsets", default="2.0:2.8:0.05", help="a:b:step or a,b,c (s; the gait starts at 1.2 s on this clock)")
     parser.add_argument("--plants", default="coman,ipf")
     add_executor_arguments(parser)
     parser.add_argument("--tracking", default="{}", help="COMAN tracking options as YAML/JSON, e.g. "

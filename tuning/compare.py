@@ -43,19 +43,28 @@ def paired_difference(a: dict, b: dict, seed: int = 0) -> tuple[float, float, fl
     return float(d.mean()), lo, hi
 
 
+def label_runs(summaries: list[dict]) -> None:
+    """Name each run in the table and plots: the controller, and the env where the runs differ in it
+    (the same sweep on two plants: ``--summaries`` of ``IPFPush-v0`` and ``ComanPush-v0``)."""
+    envs = {(s["env"], json.dumps(s["env_kwargs"], sort_keys=True)) for s in summaries}
+    for s in summaries:
+        s["label"] = s["controller"] if len(envs) == 1 else f"{s['controller']} on {s['env'].split('/')[-1]}"
+
+
 def table(summaries: list[dict]) -> str:
     dirs = list(summaries[0]["max_recoverable_force_N"]["per_direction"])
     head = "| controller | mean max recoverable force [N] (95% CI) | vs hand-tuned | success rate | " + \
            " | ".join(f"{d} deg" for d in dirs) + " |"
     lines = [head, "|---|---|---|---|" + "---|" * len(dirs)]
-    base = next((s for s in summaries if s["controller"] == "hand-tuned"), None)
+    # "vs hand-tuned": against the first hand-tuned run (with two plants: the first summary given)
+    base = next((s for s in summaries if s["controller"] == "hand-tuned"), None)  # the first one
     const = next((s for s in summaries if "constant" in s["controller"]), None)
     for s in summaries:
         m = s["max_recoverable_force_N"]["overall"]
         b = base["max_recoverable_force_N"]["overall"]["mean"] if base else 0.0
         rel = f"{100 * (m['mean'] / b - 1):+.1f} %" if b > 0 else (f"+{m['mean'] - b:.0f} N" if base else "-")
         per = [f"{v['mean']:.0f}" for v in s["max_recoverable_force_N"]["per_direction"].values()]
-        lines.append(f"| {s['controller']} | {m['mean']:.1f} ({m['ci95'][0]:.1f}-{m['ci95'][1]:.1f}) | {rel} | "
+        lines.append(f"| {s.get('label', s['controller'])} | {m['mean']:.1f} ({m['ci95'][0]:.1f}-{m['ci95'][1]:.1f}) | {rel} | "
                      f"{s['success_rate']['overall']:.3f} | " + " | ".join(per) + " |")
     lines += ["", "Paired differences (same directions and onsets), mean and 95 % bootstrap CI, N:", "",
               "| controller | vs hand-tuned | vs best-constant |", "|---|---|---|"]
@@ -67,7 +76,7 @@ def table(summaries: list[dict]) -> str:
             else:
                 d, lo, hi = paired_difference(s, ref)
                 cells.append(f"{d:+.1f} ({lo:+.1f} to {hi:+.1f})")
-        lines.append(f"| {s['controller']} | {cells[0]} | {cells[1]} |")
+        lines.append(f"| {s.get('label', s['controller'])} | {cells[0]} | {cells[1]} |")
     return "\n".join(lines) + "\n"
 
 
@@ -95,6 +104,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"error: {e}", file=sys.stderr)
         return 2
     out.mkdir(parents=True, exist_ok=True)
+    label_runs(summaries)
     md = table(summaries)
     s0 = summaries[0]
     header = (f"Sweep: {s0['env']} {s0['env_kwargs']}, forces {s0['forces_N'][0]:g}-{s0['forces_N'][-1]:g} N, "

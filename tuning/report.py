@@ -74,7 +74,7 @@ def plot_success_vs_force(summaries: list[dict], path: Path) -> None:
         r = [v["success_rate"] for v in s["success_rate"]["per_force"].values()]
         lo = [v["ci95"][0] for v in s["success_rate"]["per_force"].values()]
         hi = [v["ci95"][1] for v in s["success_rate"]["per_force"].values()]
-        ax.plot(F, r, marker="o", ms=3, label=s["controller"])
+        ax.plot(F, r, marker="o", ms=3, label=s.get("label", s["controller"]))
         ax.fill_between(F, lo, hi, alpha=0.15)
     ax.set_xlabel("push force [N] (0.1 s, all directions and onsets)")
     ax.set_ylabel("success rate")
@@ -93,7 +93,7 @@ def plot_polar(summaries: list[dict], path: Path) -> None:
         per = s["max_recoverable_force_N"]["per_direction"]
         ang = np.radians([float(k) for k in per])
         val = np.array([v["mean"] for v in per.values()])
-        ax.plot(np.append(ang, ang[0]), np.append(val, val[0]), marker="o", ms=3, label=s["controller"])
+        ax.plot(np.append(ang, ang[0]), np.append(val, val[0]), marker="o", ms=3, label=s.get("label", s["controller"]))
     ax.set_title("max recoverable force [N] by push direction (0 deg = forward)", fontsize=9)
     ax.legend(loc="lower left", bbox_to_anchor=(-0.1, -0.12), fontsize=8)
     fig.tight_layout()

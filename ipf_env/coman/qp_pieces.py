@@ -45,6 +45,7 @@ class WholeBodyProblem:
         self.upper = np.full(n + r, INF)
         self.lower = np.full(n + r, -INF)
         self.sense = np.zeros(n + r, dtype=np.int32)
+        self._lower0, self._upper0 = np.full(n, -INF), np.full(n, INF)
         for name in equalities:
             s = self.rows[name]
             self.sense[n + s.start:n + s.stop] = 5
@@ -58,18 +59,39 @@ class WholeBodyProblem:
             value = self._constants[name] = make()
         return value
 
+    def fix_task(self, name: str, A: np.ndarray, weight: float, on: str = "qdd") -> None:
+        """A task whose matrix depends on the layout only: its ``w A^T A`` is kept in ``P`` for every
+        solve, and each solve adds its target with :meth:`add_task_target`."""
+        s = self._slice(on)
+        self._P0[s, s] += weight * A.T @ A
+        self.P[:] = self._P0
+
+    def add_task_target(self, name: str, A: np.ndarray, b: np.ndarray, weight: float, on: str = "qdd") -> None:
+        """The target ``b`` of a task fixed with :meth:`fix_task` (the same ``A`` and weight)."""
+        self.q[self._slice(on)] -= weight * (A.T @ b)
+        self.tasks.append(name)
+
+    def fix_bounds(self, name: str, index: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> None:
+        """Bounds of the layout (e.g. unilateral normal forces), kept for every solve."""
+        self._lower0[index], self._upper0[index] = lo, hi
+        self.lower[:self.n], self.upper[:self.n] = self._lower0, self._upper0
+
     def begin(self) -> None:
-        """Start a new solve: no tasks, no bounds (constraint rows are overwritten block by block)."""
+        """Start a new solve: the layout's fixed tasks and bounds only (constraint rows are overwritten
+        block by block)."""
         self.P[:] = self._P0
         self.q[:] = 0.0
-        self.upper[:self.n] = INF
-        self.lower[:self.n] = -INF
+        self.upper[:self.n] = self._upper0
+        self.lower[:self.n] = self._lower0
         self.tasks = []
+
+    def _slice(self, on: str) -> slice:
+        return slice(None, self.nv) if on == "qdd" else slice(self.nv, None) if on == "force" else slice(None)
 
     def add_task(self, name: str, A: np.ndarray, b: np.ndarray, weight, on: str = "qdd") -> None:
         """A least-squares task on the accelerations (``on="qdd"``), the forces or all of x;
         ``weight`` a number or one per row."""
-        s = slice(None, self.nv) if on == "qdd" else slice(self.nv, None) if on == "force" else slice(None)
+        s = self._slice(on)
         Aw = A.T * weight
         self.P[s, s] += Aw @ A
         self.q[s] -= Aw @ b
@@ -85,6 +107,11 @@ class WholeBodyProblem:
         """``lo <= x[index] <= hi`` (intersected with earlier bounds on the same entries)."""
         self.lower[index] = np.maximum(self.lower[index], lo)
         self.upper[index] = np.minimum(self.upper[index], hi)
+
+    def set_bounds(self, name: str, index: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> None:
+        """``lo <= x[index] <= hi`` on entries without other bounds (faster than :meth:`add_bounds`)."""
+        self.lower[index] = lo
+        self.upper[index] = hi
 
     def set_rows(self, name: str, A: np.ndarray, upper: np.ndarray, lower: np.ndarray | None = None) -> None:
         """The block ``name``: ``lower <= A x <= upper`` (an equality block: ``A x = upper``; no
@@ -118,9 +145,14 @@ class WholeBodyProblem:
 
 
 # ------------------------------------------------------------------------------------- tasks
+def centroidal_force(mass: float, com_acc: np.ndarray, gravity: float) -> np.ndarray:
+    """The force the ground must exert for the CoM acceleration ``cdd``: ``m (cdd + g)``."""
+    return mass * (com_acc + np.array([0.0, 0.0, gravity]))
+
+
 def centroidal_force_task(n_points: int, mass: float, com_acc: np.ndarray, gravity: float):
     """The sum of the contact forces is the centroidal force ``m (cdd + g)``: rows over the forces."""
-    return np.hstack([np.eye(3)] * n_points), mass * (com_acc + np.array([0.0, 0.0, gravity]))
+    return np.tile(np.eye(3), n_points), centroidal_force(mass, com_acc, gravity)
 
 
 def cop_task(points: np.ndarray, cop: np.ndarray):

@@ -41,6 +41,7 @@ from ipf_env.coman.ik import roll_pitch
 from ipf_env.coman.qp_pieces import (
     WholeBodyProblem,
     actuator_torques,
+    centroidal_force,
     centroidal_force_task,
     cop_task,
     floating_base_dynamics,
@@ -208,6 +209,10 @@ class WholeBodyQP:
                 stance_points = [i for i in range(k) if feet[i // per_foot] == stance]
                 qp.set_rows("friction", *friction_pyramids(self.nv, k, self.c.friction, stance_points,
                                                           self.c.min_normal_force))
+                qp.fix_bounds("unilateral", *normal_force_bounds(self.nv, k))
+                # the sum of the contact forces: its matrix is the layout's
+                qp.fix_task("centroidal_force", centroidal_force_task(k, 1.0, np.zeros(3), 0.0)[0], self.c.w_force,
+                            on="force")
             self._problems[key] = qp
         return qp
 
@@ -281,8 +286,9 @@ class WholeBodyQP:
         com, com_vel = d.subtree_com[ix.root_body], d.subtree_linvel[ix.root_body]
         cdd = ref_acc[:3] + c.kp_com * (ref_pos[:3] - com) + c.kd_com * (ref_vel[:3] - com_vel)
         if k:
-            qp.add_task("centroidal_force", qp.constant("sum_of_forces", lambda: centroidal_force_task(k, 1.0, cdd, 0.0)[0]),
-                        centroidal_force_task(k, self.mass, cdd, self.gravity)[1], c.w_force, on="force")
+            # target of the fixed task (its A^T b is the force repeated per point)
+            qp.q[nv:] -= c.w_force * np.tile(centroidal_force(self.mass, cdd, self.gravity), k)
+            qp.tasks.append("centroidal_force")
         if k and cop is not None and not self.point_feet and c.w_cop > 0.0:
             qp.add_task("cop", *cop_task(points, cop), c.w_cop, on="force")
         # the qdd tasks' Jacobians go into preallocated rows: torso 0:3, pelvis 3:6, swing foot level
@@ -336,11 +342,10 @@ class WholeBodyQP:
         qp.set_rows("floating_base", *floating_base_dynamics(M, h, Jc))
         if k:
             qp.set_rows("contacts", *no_contact_motion(Jm, dJm, 3 * k))
-            qp.add_bounds("unilateral", *normal_force_bounds(nv, k))
         Ta, ta = actuator_torques(M, h, Jc, ad)
         qp.set_rows("torque_limits", *torque_limits(Ta, ta, self.tau_lim))
         if c.joint_limit_horizon > 0.0:
-            qp.add_bounds("joint_ranges", ad, *joint_range_limits(d.qpos[self.act_qpos], qd[ad], self._q_range,
+            qp.set_bounds("joint_ranges", ad, *joint_range_limits(d.qpos[self.act_qpos], qd[ad], self._q_range,
                                                                   self._q_limited, c.joint_limit_horizon))
         x = qp.solve(c.solver)
         if x is None:
