@@ -305,3 +305,42 @@ def test_fall_rule():
     assert not pose(tilt=0.69) and pose(tilt=0.71) and pose(tilt=-0.71)
     d.qvel[0] = np.nan
     assert sim._fallen()
+
+
+def test_a_failed_whole_body_qp_keeps_the_torques_and_is_counted():
+    """A QP the solver cannot solve (here: every solve of one 10 ms period fails, the way an infeasible
+    contact set would) is counted, the actuators keep the previous torques with the feedback holding the
+    current motion, nothing raises, and the next solve takes over again."""
+    import ipf_env.coman.qp_pieces as qp_pieces
+
+    sim = ComanSimulation(short(1.0), record=False)
+    tracker = sim.tracking_controller
+    sim.control_step()
+    before = tracker._tau.copy()
+    solve = qp_pieces.daqp.solve
+    qp_pieces.daqp.solve = lambda *a, **k: (np.full(a[0].shape[0], np.nan), 0.0, -1, {})
+    try:
+        tracker.solve()
+    finally:
+        qp_pieces.daqp.solve = solve
+    assert sim.wbc.failures == 1
+    np.testing.assert_array_equal(tracker._tau, before)
+    assert np.all(tracker._coef[2] == 0.0)  # no predicted acceleration: the feedback holds the motion
+    while sim.time < 1.0 - 1e-9:
+        sim.control_step()
+    assert not sim.fell and sim.wbc.failures == 1 and tracker.summary() == {"wbc_failures": 1}
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("controller", ["wbc", "servo"])
+def test_a_short_push_is_recovered_by_either_tracker(controller):
+    """Stepping in place, 90 N forward for 0.1 s at mid-step (gait time 1.2 s) is recovered by both
+    trackers (measured limits at this phase: QP 180 N, servos 135 N); 600 N is a clean fall for both."""
+    tracking = {"controller": controller}
+    for force, falls in ((90.0, False), (600.0, True)):
+        sim = ComanSimulation(short(4.0, tracking=tracking), record=False)
+        t0 = sim.gait_start + 1.2
+        sim.reset((Push(time=t0, duration=0.1, force=(force, 0.0, 0.0)),))
+        while sim.time < sim.gait_start + 3.5 - 1e-9 and not sim.fell:
+            sim.control_step()
+        assert sim.fell == falls, (controller, force)
