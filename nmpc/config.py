@@ -190,6 +190,32 @@ class StrategiesConfig(_Frozen):
     height: bool = Field(True, description="height variation; false holds c_z within 2 mm of its reference")
 
 
+class TimingConfig(_Frozen):
+    """Step-timing adaptation (the paper's second future work; docs/nmpc.md, *Step timing*).
+
+    Off (the paper): every step lasts ``gait.step_duration``. On: at every replan whose plan
+    needs CoP slack beyond ``trigger_slack``, the NMPC is solved again for ``candidates``
+    other remaining durations of the current step, on the replan grid, with the step's total
+    duration in ``[min_duration, max_duration]`` and its end no earlier than the next replan;
+    the plan with the least slack (then the least cost) is kept. Later steps keep the nominal
+    duration, so the DCM-offset bounds (eq. 10-11), which describe the gait after the step, do not
+    change."""
+
+    adaptive: bool = Field(False, description="decide the remaining duration of the current step at every replan")
+    min_duration: float = Field(0.3, gt=0.0, le=5.0, description="shortest step, s")
+    max_duration: float = Field(1.0, gt=0.0, le=5.0, description="longest step, s (the step's end must stay "
+                                                                  "inside the horizon)")
+    candidates: int = Field(4, ge=1, le=20, description="other remaining durations tried when triggered")
+    trigger_slack: float = Field(1e-3, ge=0.0, description="largest |CoP slack| of the nominal plan above which "
+                                                           "the others are tried, m")
+
+    @model_validator(mode="after")
+    def _ordered(self) -> TimingConfig:
+        if self.max_duration < self.min_duration:
+            raise ValueError(f"max_duration {self.max_duration} must be >= min_duration {self.min_duration}")
+        return self
+
+
 class NMPCConfig(_Frozen):
     """Complete NMPC configuration."""
 
@@ -201,6 +227,7 @@ class NMPCConfig(_Frozen):
     limits: LimitsConfig
     strategies: StrategiesConfig = StrategiesConfig()
     sqp: SQPConfig = SQPConfig()
+    timing: TimingConfig = TimingConfig()
 
     def with_weights(self, weights: Weights) -> NMPCConfig:
         return self.model_copy(update={"weights": weights})

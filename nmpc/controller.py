@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import math
 import time as _time
 
 import numpy as np
@@ -57,6 +58,7 @@ class NMPC:
         self.qp_failures = 0
         self.fallbacks = 0
         self.n_solves = 0
+        self.candidate_solves = 0
 
     # ------------------------------------------------------------------------------------
     def reset(self) -> None:
@@ -65,6 +67,7 @@ class NMPC:
         self.qp_failures = 0
         self.fallbacks = 0
         self.n_solves = 0
+        self.candidate_solves = 0
 
     def set_weights(self, weights) -> None:
         """Replace the cost weights (e.g. a scheduled log-weight adjustment) keeping the warm start."""
@@ -73,9 +76,37 @@ class NMPC:
         # the QP builders depend on H: rebuilt lazily, for the structures actually used
         self._structures = {k: (s, None) for k, (s, _) in self._structures.items()}
 
-    def gait_state(self, time_in_gait: float, support: np.ndarray, step_index: int | None = None) -> GaitState:
+    def gait_state(self, time_in_gait: float, support: np.ndarray, step_index: int | None = None,
+                   time_remaining: float | None = None, elapsed: float | None = None) -> GaitState:
         """The gait state for this controller's horizon (helper for simulations)."""
-        return gait_state(self.gait, time_in_gait, support, self.n_f, self.config.model.com_height, step_index)
+        return gait_state(self.gait, time_in_gait, support, self.n_f, self.config.model.com_height, step_index,
+                          time_remaining, elapsed)
+
+    def candidate_remaining_times(self, gs: GaitState) -> list[float]:
+        """Remaining durations of the current step tried besides ``gs.time_remaining`` (adaptive
+        timing): ``timing.candidates`` values spread evenly over the allowed range and rounded to
+        the replan grid. Allowed: the step's total duration ``elapsed + t_rem`` within
+        ``[min_duration, max_duration]``, its end no earlier than the next replan and inside the
+        horizon."""
+        tc, r = self.config.timing, self.replan_period
+        lo = max(tc.min_duration - gs.elapsed, r)
+        hi = min(tc.max_duration - gs.elapsed, self.config.horizon.duration)
+        if hi < lo - 1e-9:
+            return []
+        grid = lo if tc.candidates == 1 else None
+        values = [grid] if grid is not None else list(np.linspace(lo, hi, tc.candidates))
+        # on the grid t_rem + k r of this step, so later replans stay on it (bounded structure cache)
+        out = []
+        for v in values:
+            k = math.floor((v - gs.time_remaining) / r + 0.5)
+            c = gs.time_remaining + k * r
+            if c < lo - 1e-9:
+                c += r
+            if c > hi + 1e-9:
+                c -= r
+            if lo - 1e-9 <= c <= hi + 1e-9 and abs(c - gs.time_remaining) > 1e-9 and all(abs(c - o) > 1e-9 for o in out):
+                out.append(round(c, 9))
+        return out
 
     def _structure(self, gs: GaitState) -> tuple[ProblemStructure, QPBuilder]:
         key = (int(round(gs.time_remaining * 1e6)), gs.side)
@@ -114,7 +145,33 @@ class NMPC:
         return X0, footholds, landing
 
     def solve(self, state: IPFState, gs: GaitState, t: float = 0.0) -> Plan:
-        """One NMPC solve from the measured ``state`` at time ``t``."""
+        """One NMPC solve from the measured ``state`` at time ``t``.
+
+        With ``timing.adaptive``, when the plan for the given remaining step time needs CoP slack
+        beyond ``timing.trigger_slack``, the solve is repeated for the other candidate remaining
+        times (:meth:`candidate_remaining_times`, each warm-started from the same previous plan)
+        and the plan with the least slack, then the least cost, is returned; its
+        ``time_remaining`` is the chosen one. ``solve_time_ms`` covers all of them."""
+        timing = self.config.timing
+        previous = self.previous
+        start = _time.perf_counter()
+        plan = self._solve_one(state, gs, t)
+        if not timing.adaptive or plan.max_abs_slack <= timing.trigger_slack:
+            return plan
+        best = plan
+        candidates = self.candidate_remaining_times(gs)
+        for t_rem in candidates:
+            self.previous = previous
+            other = self._solve_one(state, dataclasses.replace(gs, time_remaining=t_rem), t)
+            if not other.fallback and (round(other.max_abs_slack, 6), other.cost) < (round(best.max_abs_slack, 6), best.cost):
+                best = other
+        self.n_solves -= len(candidates)  # one NMPC solve; the candidates are counted apart
+        self.candidate_solves += len(candidates)
+        best = dataclasses.replace(best, solve_time_ms=(_time.perf_counter() - start) * 1e3)
+        self.previous = best
+        return best
+
+    def _solve_one(self, state: IPFState, gs: GaitState, t: float) -> Plan:
         if not isinstance(state, IPFState):
             raise InvalidStateError(f"state must be an IPFState, got {type(state).__name__}")
         if not np.all(np.isfinite(gs.support)):

@@ -138,6 +138,7 @@ class GaitState:
         foothold_refs: reference footholds n+1 .. n+N_f+1, m, shape (N_f + 1, 3). The
             last row is only used as the far boundary of the CoM reference (eq. 8).
         com_height_refs: h_c_ref for the current and the N_f+1 next steps, m.
+        elapsed: time since the current step started, s (fixed timing: T - t_rem).
     """
 
     step_index: int
@@ -146,21 +147,31 @@ class GaitState:
     side: int
     foothold_refs: np.ndarray
     com_height_refs: np.ndarray
+    elapsed: float = 0.0
 
 
 def gait_state(gait: GaitConfig, time_in_gait: float, support: np.ndarray, n_future: int,
-               com_height: float, step_index: int | None = None) -> GaitState:
+               com_height: float, step_index: int | None = None, time_remaining: float | None = None,
+               elapsed: float | None = None) -> GaitState:
     """Gait state at ``time_in_gait`` (s since the gait started) on the given support.
 
     ``step_index`` may be passed by a simulation that counts steps itself; otherwise it is
-    derived from the time.
+    derived from the time. With adaptive step timing the simulation also passes the current
+    step's ``time_remaining`` and ``elapsed`` time (the step's end is the plans', not ``(n + 1) T``).
     """
     T = gait.step_duration
     if not math.isfinite(time_in_gait) or time_in_gait < 0.0:
         raise ConfigError(f"time_in_gait must be finite and >= 0, got {time_in_gait}")
     n = int(math.floor(time_in_gait / T + 1e-9)) if step_index is None else int(step_index)
-    t_rem = (n + 1) * T - time_in_gait
-    t_rem = min(max(t_rem, 1e-9), T)
+    if time_remaining is None:
+        t_rem = (n + 1) * T - time_in_gait
+        t_rem = min(max(t_rem, 1e-9), T)
+        elapsed = T - t_rem
+    else:
+        if not (math.isfinite(time_remaining) and time_remaining > 0.0):
+            raise ConfigError(f"time_remaining must be finite and > 0, got {time_remaining}")
+        t_rem = float(time_remaining)
+        elapsed = max(float(elapsed if elapsed is not None else 0.0), 0.0)
     support = np.asarray(support, dtype=float).reshape(3)
     refs = np.empty((n_future + 1, 3))
     prev = support.copy()
@@ -175,7 +186,7 @@ def gait_state(gait: GaitConfig, time_in_gait: float, support: np.ndarray, n_fut
         [com_height + gait.com_height_offset(support[0])]
         + [com_height + gait.com_height_offset(r[0]) for r in refs]
     )
-    return GaitState(n, t_rem, support, gait.side(n), refs, heights)
+    return GaitState(n, t_rem, support, gait.side(n), refs, heights, elapsed)
 
 
 def periodic_initial_state(gait: GaitConfig, omega: float, support: np.ndarray,

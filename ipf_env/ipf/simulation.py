@@ -94,6 +94,8 @@ class IPFSimulation:
                                   | {int(round(p.end / self.h)) for p in self.pushes})
         self.tick = 0
         self.step_index = 0
+        self._step_start = 0  # tick at which the current step started
+        self._step_end = self.step_ticks  # tick at which it ends (the plans' with adaptive timing)
         self.plan = None
         self.fell = False
         self.fall_time = None
@@ -112,7 +114,12 @@ class IPFSimulation:
     @property
     def phase(self) -> float:
         """Fraction of the current step elapsed, in [0, 1)."""
-        return self.time / self.gait.step_duration - self.step_index
+        return (self.tick - self._step_start) / max(self._step_end - self._step_start, 1)
+
+    @property
+    def step_time_remaining(self) -> float:
+        """Time left in the current step, s (the latest plan's with adaptive timing)."""
+        return (self._step_end - self.tick) * self.h
 
     def plant_state(self):
         """The plant's true state (CoM, velocity, body angles and rates); read-only use."""
@@ -139,9 +146,16 @@ class IPFSimulation:
         ctl = self.controller
         plant = self.plant
         t = self.time
-        gs = ctl.gait_state(t, plant.support, self.step_index)
+        adaptive = ctl.config.timing.adaptive
+        if adaptive:
+            gs = ctl.gait_state(t, plant.support, self.step_index, self.step_time_remaining,
+                                (self.tick - self._step_start) * self.h)
+        else:
+            gs = ctl.gait_state(t, plant.support, self.step_index)
         plan = ctl.solve(self.measured_state(), gs, t)
         self.plan = plan
+        if adaptive:  # the support switches when the plan's step ends
+            self._step_end = self.tick + max(int(round(plan.time_remaining / self.h)), 1)
         plant.set_plan(plan, self.replan_ticks + self.step_ticks)
         if self.recording:
             self.plans.add_plan(t, plan)
@@ -150,7 +164,7 @@ class IPFSimulation:
             tick = self.tick
             if tick % self.record_ticks == 0:
                 self._record()
-            nxt = min(end, (tick // self.step_ticks + 1) * self.step_ticks)
+            nxt = min(end, self._step_end)
             if self.recording:
                 nxt = min(nxt, (tick // self.record_ticks + 1) * self.record_ticks)
             for pt in self._push_ticks:
@@ -168,7 +182,7 @@ class IPFSimulation:
                 self.fall_time = self.time
                 self._record()
                 return
-            if self.tick % self.step_ticks == 0:
+            if self.tick == self._step_end:
                 self._finish_step()
 
     def _finish_step(self) -> None:
@@ -185,6 +199,7 @@ class IPFSimulation:
         })
         self.plant.switch_support(landing)
         self.step_index += 1
+        self._step_start, self._step_end = self.tick, self.tick + self.step_ticks
 
     def result(self) -> SimulationResult:
         if not self.fell:
