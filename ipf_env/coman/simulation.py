@@ -31,6 +31,7 @@ from ipf_env.scenarios.config import Scenario
 from ipf_env.scenarios.protocol import ticks
 from ipf_env.scenarios.pushes import Push, force_at
 from ipf_env.scenarios.results import Recorder, SimulationResult
+from ipf_env.scenarios.step_clock import StepClock
 from ipf_env.scenarios.summary import RECORD_PERIOD, summarize
 from nmpc import NMPC, IPFState
 from nmpc.exceptions import ConfigError
@@ -132,7 +133,12 @@ class ComanSimulation:
     @property
     def phase(self) -> float:
         """Fraction of the current step elapsed (0 during the weight shift)."""
-        return max(self.gait_time / self.gait.step_duration - self.step_index, 0.0)
+        return max(self.clock.phase(self.gait_time, self.step_index), 0.0)
+
+    @property
+    def step_time_remaining(self) -> float:
+        """Time left in the current step, s (the latest plan's with adaptive timing)."""
+        return self.clock.remaining(self.tick)
 
     def stance_side(self, step_index: int) -> str:
         return "L" if self.gait.side(step_index) > 0 else "R"
@@ -148,6 +154,7 @@ class ComanSimulation:
         self.tracking_controller.reset()  # torques / servo set points
         self.ankle_target = {s: d.site_xpos[self.ix.ankle_site[s]].copy() for s in ("L", "R")}
         self.step_index = 0
+        self.clock = StepClock(self.step_ticks, self.h, self.controller.config.timing.adaptive, self.gait.step_duration)
         side = self.stance_side(0)
         self._support = self._foot_support(side)
         self.swing = SwingFoot(pos=self.ankle_target[OTHER[side]][:2].copy())
@@ -281,9 +288,10 @@ class ComanSimulation:
             p = self.tracking_controller.contact_point(side)
             if p is not None:
                 self._support = np.array([p[0], p[1], self._support[2]])
-        gs = ctl.gait_state(max(self.gait_time, 0.0), self._support, self.step_index)
+        gs = self.clock.gait_state(ctl, max(self.gait_time, 0.0), self._support, self.step_index, self.tick)
         plan = ctl.solve(self.estimated_state(), gs, t)
         self.plan = plan
+        self.clock.follow(plan, self.tick)  # adaptive timing: the swing is re-timed to the plan's step end
         if self.recording:
             self.plans.add_plan(t, plan)
         end = (self.tick // self.replan_ticks + 1) * self.replan_ticks
@@ -304,8 +312,16 @@ class ComanSimulation:
                 if self.recording:
                     self._record()
                 return
-            if self.tick % self.step_ticks == 0:
+            if self.clock.due(self.tick) or self._touched_down():
                 self._finish_step()
+
+    def _touched_down(self) -> bool:
+        """Adaptive timing: the swing foot on the ground once it should be landing ends the step."""
+        if not self.clock.adaptive:
+            return False
+        tc = self.tracking
+        landing = tc.hold_fraction + (1.0 - tc.hold_fraction) * tc.swing_land_fraction
+        return self.phase >= landing and self.in_contact(OTHER[self.stance_side(self.step_index)])
 
     def _targets(self, t: float, dt: float) -> np.ndarray:
         """IK solution for the references at gait time ``t`` (swing foot advanced by ``dt``)."""
@@ -313,8 +329,8 @@ class ComanSimulation:
         elapsed = t + self.shift_ticks * self.h - plan.time
         pos, _, _ = plan.sample(elapsed)
         tc = self.tracking
-        T = self.gait.step_duration
-        phase = t / T - self.step_index
+        T = self.clock.duration
+        phase = self.clock.phase(t, self.step_index)
         stance = self.stance_side(self.step_index)
         swing = OTHER[stance]
         target = plan.footholds[0]
@@ -368,6 +384,7 @@ class ComanSimulation:
         self.ankle_target[landed] = d.site_xpos[self.ix.ankle_site[landed]].copy()
         self._support = new_support
         self.step_index += 1
+        self.clock.next_step(self.tick)
         # the former stance foot becomes the swing foot, lifting from where it stands
         self.swing = SwingFoot(pos=self.ankle_target[stance][:2].copy())
         self.swing.start = self.ankle_target[stance].copy()

@@ -12,6 +12,7 @@ Observation (float32, every entry clipped to ``[-OBS_BOUND, OBS_BOUND]``)::
     com - support (3)   com velocity (3)   DCM_xy - support (2)   step phase in [0, 1] (1)
     stance side +-1 (1)   body roll, pitch (2)   their rates (2)   current action (n)
     planned slacks (4)   planned next foothold - support, xy (2)
+    [adaptive step timing only (``nmpc="finite_feet_timing"``): time left in the step, s (1)]
 
 Reward, each term also reported as ``info["reward_<term>"]``::
 
@@ -170,7 +171,8 @@ class PushRecoveryEnv(gym.Env):
         self._base_weights = self.sim.controller.config.weights
         n = len(self.config.groups)
         self.action_space = spaces.Box(-1.0, 1.0, (n,), dtype=np.float32)
-        self.obs_dim = 20 + n
+        self._timing = bool(self.sim.controller.config.timing.adaptive)
+        self.obs_dim = 20 + n + int(self._timing)
         self.observation_space = spaces.Box(-OBS_BOUND, OBS_BOUND, (self.obs_dim,), dtype=np.float32)
         self._action = np.zeros(n)
         self._applied = None
@@ -279,6 +281,7 @@ class PushRecoveryEnv(gym.Env):
             self._action,
             np.clip(slacks, -1.0, 1.0),
             d1,
+            [sim.step_time_remaining] if self._timing else [],
         ])
         obs = np.nan_to_num(obs, nan=0.0, posinf=OBS_BOUND, neginf=-OBS_BOUND)
         return np.clip(obs, -OBS_BOUND, OBS_BOUND).astype(np.float32)
@@ -297,6 +300,7 @@ class PushRecoveryEnv(gym.Env):
             "pushes": [p.model_dump() for p in sim.pushes],
             "qp_failures": int(sim.controller.qp_failures),
             "step_index": int(sim.step_index),
+            "step_time_remaining": float(sim.step_time_remaining),
             "log_weights": (self._action * self.config.log_range).tolist(),
         })
         if episode_end:

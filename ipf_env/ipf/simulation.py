@@ -17,6 +17,7 @@ from ipf_env.scenarios.config import COMAN_SOLE_X, COMAN_SOLE_Y, Scenario
 from ipf_env.scenarios.protocol import ticks
 from ipf_env.scenarios.pushes import Push, force_at
 from ipf_env.scenarios.results import Recorder, SimulationResult
+from ipf_env.scenarios.step_clock import StepClock
 from ipf_env.scenarios.summary import RECORD_PERIOD, summarize
 from nmpc import NMPC, IPFState
 from nmpc.exceptions import ConfigError
@@ -94,8 +95,7 @@ class IPFSimulation:
                                   | {int(round(p.end / self.h)) for p in self.pushes})
         self.tick = 0
         self.step_index = 0
-        self._step_start = 0  # tick at which the current step started
-        self._step_end = self.step_ticks  # tick at which it ends (the plans' with adaptive timing)
+        self.clock = StepClock(self.step_ticks, self.h, self.controller.config.timing.adaptive, gait.step_duration)
         self.plan = None
         self.fell = False
         self.fall_time = None
@@ -114,12 +114,12 @@ class IPFSimulation:
     @property
     def phase(self) -> float:
         """Fraction of the current step elapsed, in [0, 1)."""
-        return (self.tick - self._step_start) / max(self._step_end - self._step_start, 1)
+        return self.clock.phase(self.time, self.step_index)
 
     @property
     def step_time_remaining(self) -> float:
         """Time left in the current step, s (the latest plan's with adaptive timing)."""
-        return (self._step_end - self.tick) * self.h
+        return self.clock.remaining(self.tick)
 
     def plant_state(self):
         """The plant's true state (CoM, velocity, body angles and rates); read-only use."""
@@ -146,16 +146,10 @@ class IPFSimulation:
         ctl = self.controller
         plant = self.plant
         t = self.time
-        adaptive = ctl.config.timing.adaptive
-        if adaptive:
-            gs = ctl.gait_state(t, plant.support, self.step_index, self.step_time_remaining,
-                                (self.tick - self._step_start) * self.h)
-        else:
-            gs = ctl.gait_state(t, plant.support, self.step_index)
+        gs = self.clock.gait_state(ctl, t, plant.support, self.step_index, self.tick)
         plan = ctl.solve(self.measured_state(), gs, t)
         self.plan = plan
-        if adaptive:  # the support switches when the plan's step ends
-            self._step_end = self.tick + max(int(round(plan.time_remaining / self.h)), 1)
+        self.clock.follow(plan, self.tick)  # adaptive timing: the support switches when the plan's step ends
         plant.set_plan(plan, self.replan_ticks + self.step_ticks)
         if self.recording:
             self.plans.add_plan(t, plan)
@@ -164,7 +158,7 @@ class IPFSimulation:
             tick = self.tick
             if tick % self.record_ticks == 0:
                 self._record()
-            nxt = min(end, self._step_end)
+            nxt = min(end, self.clock.end)
             if self.recording:
                 nxt = min(nxt, (tick // self.record_ticks + 1) * self.record_ticks)
             for pt in self._push_ticks:
@@ -182,7 +176,7 @@ class IPFSimulation:
                 self.fall_time = self.time
                 self._record()
                 return
-            if self.tick == self._step_end:
+            if self.clock.due(self.tick):
                 self._finish_step()
 
     def _finish_step(self) -> None:
@@ -199,7 +193,7 @@ class IPFSimulation:
         })
         self.plant.switch_support(landing)
         self.step_index += 1
-        self._step_start, self._step_end = self.tick, self.tick + self.step_ticks
+        self.clock.next_step(self.tick)
 
     def result(self) -> SimulationResult:
         if not self.fell:

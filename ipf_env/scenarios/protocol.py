@@ -53,6 +53,10 @@ class Simulation(Protocol):
     def phase(self) -> float:
         """Fraction of the current step elapsed, in [0, 1)."""
 
+    @property
+    def step_time_remaining(self) -> float:
+        """Time left in the current step, s (the latest plan's with adaptive step timing)."""
+
     def reset(self, pushes: Sequence[Push] | None = None) -> None:
         """Back to the initial state, with these pushes (default: the scenario's)."""
 

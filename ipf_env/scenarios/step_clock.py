@@ -1,0 +1,63 @@
+"""When the current step ends: fixed (``gait.step_duration``) or the plans' (adaptive step timing).
+
+Both plants keep one :class:`StepClock`. With fixed timing step ``n`` spans ``[n T, (n + 1) T)``
+of the gait clock, as before; with ``timing.adaptive`` each plan says how long the current step
+still lasts (``Plan.time_remaining``) and the clock moves the step's end there; the next step
+starts when it ends (or, on the robot, when the swing foot touches down) and lasts ``T`` until a
+plan says otherwise. Times are in physics ticks of the gait clock.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from nmpc.gait import GaitState
+
+
+@dataclass
+class StepClock:
+    step_ticks: int
+    h: float
+    adaptive: bool
+    nominal: float = 0.0  # gait.step_duration, s (fixed timing's phase uses it as before)
+    start: int = 0
+    end: int = 0
+
+    def __post_init__(self) -> None:
+        self.reset()
+
+    def reset(self) -> None:
+        self.start, self.end = 0, self.step_ticks
+
+    @property
+    def duration(self) -> float:
+        """Planned duration of the current step, s (fixed timing: the nominal)."""
+        return (self.end - self.start) * self.h if self.adaptive else self.nominal
+
+    def phase(self, t: float, step_index: int) -> float:
+        """Fraction of the current step elapsed at gait time ``t`` (fixed timing: ``t / T - n``)."""
+        if not self.adaptive:
+            return t / self.nominal - step_index
+        return (t / self.h - self.start) / max(self.end - self.start, 1)
+
+    def remaining(self, tick: int) -> float:
+        return (self.end - tick) * self.h
+
+    def gait_state(self, controller, t: float, support, step_index: int, tick: int) -> GaitState:
+        """The NMPC's gait state at gait time ``t`` (with adaptive timing: this step's remaining and
+        elapsed time)."""
+        if not self.adaptive:
+            return controller.gait_state(t, support, step_index)
+        return controller.gait_state(t, support, step_index, self.remaining(tick), (tick - self.start) * self.h)
+
+    def follow(self, plan, tick: int) -> None:
+        """Adaptive timing: the current step ends where the new plan says (never before the next tick)."""
+        if self.adaptive:
+            self.end = tick + max(int(round(plan.time_remaining / self.h)), 1)
+
+    def due(self, tick: int) -> bool:
+        return tick >= self.end
+
+    def next_step(self, tick: int) -> None:
+        """The next step starts at ``tick`` with the nominal duration."""
+        self.start, self.end = tick, tick + self.step_ticks
