@@ -2,7 +2,7 @@
 
     python -m benchmarks.fig3_push_fraction --out runs/fig3_fraction [--plant ipf]
 
-For each variant (SQP iterations and termination rule, replan period, QP backend) the
+For each variant (SQP iterations and termination rule, replan period, adaptive step timing) the
 push of ``fig3_finite_feet`` (180 N forward + 100 N left for 0.1 s at 2 s) is scaled by a
 factor found by bisection (to 1 %): the largest factor with no fall over the 6 s run.
 Writes ``fraction.json`` and ``fraction.md``.
@@ -29,6 +29,9 @@ VARIANTS = {
     "paper SQP, replan 0.05 s": ({"max_iterations": 3, "termination": "min"}, 0.05),
     "converged, replan 0.05 s": ({"max_iterations": 20, "termination": "max"}, 0.05),
     "converged, replan 0.02 s": ({"max_iterations": 20, "termination": "max"}, 0.02),
+    # the same NMPC with adaptive step timing (nmpc: finite_feet_timing)
+    "paper SQP, replan 0.05 s, adaptive timing": ({"max_iterations": 3, "termination": "min"}, 0.05, "finite_feet_timing"),
+    "converged, replan 0.05 s, adaptive timing": ({"max_iterations": 20, "termination": "max"}, 0.05, "finite_feet_timing"),
 }
 
 
@@ -52,9 +55,10 @@ def largest_fraction(scenario, plant: str, hi: float = 2.0, tol: float = 0.01) -
 
 def variant_fraction(scenario_name: str, name: str, plant: str) -> dict:
     """One variant's bisection (a task of the executor)."""
-    sqp, replan = VARIANTS[name]
+    sqp, replan, *nmpc = VARIANTS[name]
     base = load_scenario(scenario_name)
-    sc = base.model_copy(update={"replan_period": replan, "nmpc_overrides": {**base.nmpc_overrides, "sqp": sqp}})
+    sc = base.model_copy(update={"replan_period": replan, "nmpc_overrides": {**base.nmpc_overrides, "sqp": sqp},
+                                 **({"nmpc": nmpc[0]} if nmpc else {})})
     start = time.perf_counter()
     frac = largest_fraction(sc, plant)
     return {"fraction": frac, "force_N": [frac * f for f in base.pushes[0].force], "search_s": time.perf_counter() - start}

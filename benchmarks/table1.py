@@ -6,7 +6,9 @@ The NMPC states come from one closed-loop run of ``fig3_finite_feet`` on the phy
 plant (walking up the stairs and recovering the push; 120 solves). For every installed
 qpsolvers backend and N_s = 1..6 a fresh controller replays that sequence (warm-started
 from its own previous plan, as in a control loop) with ``tolerance = 0`` so that exactly
-N_s SQP iterations run (``NAME:unscaled`` runs a backend on the unpreconditioned QP), and we record eq. 12's value (min rule) after the last iteration
+N_s SQP iterations run (``NAME:unscaled`` runs a backend on the unpreconditioned QP, ``NAME:timing``
+the NMPC with adaptive step timing, ``timing`` of ``finite_feet_timing``: its time includes the
+candidate solves of the replans that trigger them), and we record eq. 12's value (min rule) after the last iteration
 and the wall time of each solve (problem build + SQP). Writes ``DIR/table1.json``
 (``{backend: {N_s: {termination, median_ms, p90_ms, failures}}}``) and ``DIR/table1.md``.
 """
@@ -69,13 +71,17 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--max-ns", type=int, default=6)
     args = parser.parse_args(argv)
     backends = args.backends or list(qpsolvers.available_solvers) + [
-        b + ":unscaled" for b in ("quadprog", "daqp") if b in qpsolvers.available_solvers]
+        b + ":unscaled" for b in ("quadprog", "daqp") if b in qpsolvers.available_solvers] + ["daqp:timing"]
     sc, cfg, log = reference_sequence()
     table: dict = {}
     cells = [(b, n) for b in backends for n in range(1, args.max_ns + 1)]
     for backend, ns in tqdm(cells, desc="Table I cells"):
         name, _, variant = backend.partition(":")
         c = cfg.with_sqp(backend=name, max_iterations=ns, tolerance=0.0, scale=variant != "unscaled")
+        if variant == "timing":
+            from nmpc import load_nmpc_config
+
+            c = c.model_copy(update={"timing": load_nmpc_config("finite_feet_timing").timing})
         ctl = NMPC(c, sc.gait_with_passages(), sc.replan_period)
         times, terms, failures = [], [], 0
         for _ in range(args.passes):
@@ -92,6 +98,7 @@ def main(argv: list[str] | None = None) -> int:
             "p90_ms": float(np.percentile(times, 90)),
             "failures": int(failures),
             "solves": len(times),
+            "candidate_solves_per_pass": int(ctl.candidate_solves),
         }
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)

@@ -44,11 +44,17 @@ def paired_difference(a: dict, b: dict, seed: int = 0) -> tuple[float, float, fl
 
 
 def label_runs(summaries: list[dict]) -> None:
-    """Name each run in the table and plots: the controller, and the env where the runs differ in it
-    (the same sweep on two plants: ``--summaries`` of ``IPFPush-v0`` and ``ComanPush-v0``)."""
-    envs = {(s["env"], json.dumps(s["env_kwargs"], sort_keys=True)) for s in summaries}
+    """Name each run in the table and plots: the controller, and the env and its kwargs where the runs
+    differ in them (the same sweep on two plants, or with two NMPC configs: ``--summaries``)."""
+    ids = {s["env"] for s in summaries}
+    kwargs = {json.dumps(s["env_kwargs"], sort_keys=True) for s in summaries}
     for s in summaries:
-        s["label"] = s["controller"] if len(envs) == 1 else f"{s['controller']} on {s['env'].split('/')[-1]}"
+        label = s["controller"]
+        if len(ids) > 1:
+            label += f" on {s['env'].split('/')[-1]}"
+        if len(kwargs) > 1 and s["env_kwargs"]:
+            label += " (" + ", ".join(f"{k}={v}" for k, v in sorted(s["env_kwargs"].items())) + ")"
+        s["label"] = label
 
 
 def table(summaries: list[dict]) -> str:

@@ -20,7 +20,8 @@ def _shade_pushes(ax, pushes) -> None:
 
 
 def plot_result(result, path: str | Path) -> Path:
-    """Six panels: top view (CoP, footholds, final DCM per step), x(t), y(t), height, angles, slacks."""
+    """Six panels: top view (CoP, footholds, final DCM per step), x(t), y(t), height and step durations,
+    angles, slacks."""
     tr, pl = result.trajectory, result.plans
     sc = result.scenario
     t = tr["t"]
@@ -75,8 +76,15 @@ def plot_result(result, path: str | Path) -> Path:
     _shade_pushes(ax, sc.pushes)
     ax.set_xlabel("t [s]")
     ax.set_ylabel("height [m]")
-    ax.legend(fontsize=7)
-    ax.set_title("(d) CoM height")
+    ax.legend(fontsize=7, loc="upper left")
+    ax.set_title("(d) CoM height and step durations")
+    ends = [s["t_end"] for s in result.steps]
+    if len(ends) > 1:  # each step's duration at its end (adaptive timing shortens some)
+        ax2 = ax.twinx()
+        ax2.plot(ends[1:], np.diff(ends), "o-", color="tab:purple", ms=3, lw=0.8, label="step duration")
+        ax2.set_ylabel("step duration [s]", color="tab:purple")
+        ax2.set_ylim(0.0, max(1.1, 1.1 * max(np.diff(ends))))
+        ax2.legend(fontsize=7, loc="upper right")
 
     ax = axes[1, 1]
     ax.plot(t, np.degrees(tr["angles"][:, 0]), label="roll")

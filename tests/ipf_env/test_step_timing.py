@@ -1,0 +1,76 @@
+"""Adaptive step timing on the plants and in the envs: the support switches when the plan's step
+ends, durations stay in their bounds, an unpushed gait keeps its nominal duration."""
+
+from __future__ import annotations
+
+import math
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+from ipf_env.ipf.simulation import IPFSimulation
+from ipf_env.scenarios.config import parse_scenario
+
+
+def stepping(nmpc, duration=6.0, pushes=(), plant="ipf"):
+    return parse_scenario({"nmpc": nmpc, "plant": plant, "duration": duration, "replan_period": 0.05,
+                           "gait": {"step_duration": 0.8, "step_length": 0.0, "step_width": 0.145},
+                           "pushes": list(pushes)})
+
+
+def durations(sim):
+    ends = [0.0] + [s["t_end"] for s in sim.steps]
+    return np.diff(ends)
+
+
+def run(sim, until):
+    ends_planned = []
+    while sim.time < until - 1e-9 and not sim.fell:
+        index = sim.step_index  # the plan of this control step is made in this step
+        sim.control_step()
+        ends_planned.append((index, sim.plan.time + sim.plan.time_remaining))
+    return ends_planned
+
+
+def test_unpushed_gait_keeps_the_nominal_duration():
+    sim = IPFSimulation(stepping("finite_feet_timing"), record=False)
+    run(sim, 6.0)
+    assert not sim.fell and len(sim.steps) == 7
+    np.testing.assert_allclose(durations(sim), 0.8, atol=1e-9)
+    assert sim.controller.candidate_solves == 0
+
+
+@pytest.mark.parametrize("angle_deg,force", [(0.0, 300.0), (180.0, 200.0)])
+def test_a_push_shortens_the_step_within_the_bounds_and_the_support_switches_when_planned(angle_deg, force):
+    """300 N forward / 200 N backward at 2.0 s: fixed timing falls (measured), adaptive timing recovers with
+    shorter steps; every step lasts 0.3-1.0 s, and each step ends exactly when the last plan made
+    during it said (the plan's time + its remaining time)."""
+    a = math.radians(angle_deg)
+    push = {"time": 2.0, "duration": 0.1, "force": [force * math.cos(a), force * math.sin(a), 0.0]}
+    fixed = IPFSimulation(stepping("finite_feet", pushes=[push]), record=False)
+    run(fixed, 6.0)
+    sim = IPFSimulation(stepping("finite_feet_timing", pushes=[push]), record=False)
+    planned = run(sim, 6.0)
+    assert fixed.fell and not sim.fell
+    d = durations(sim)
+    assert np.all(d >= 0.3 - 1e-9) and np.all(d <= 1.0 + 1e-9) and d.min() < 0.8 - 1e-9
+    last_plan = {}
+    for index, end in planned:  # the last plan of each step (later plans overwrite earlier ones)
+        last_plan[index] = end
+    for st in sim.steps:
+        assert st["t_end"] == pytest.approx(last_plan[st["index"]], abs=1e-9)
+
+
+@pytest.mark.parametrize("env_id", ["ipf_env/IPFPush-v0", "ipf_env/ComanPush-v0"])
+def test_envs_observe_the_time_left_in_the_step_with_adaptive_timing(env_id):
+    fixed = gym.make(env_id)
+    env = gym.make(env_id, nmpc="finite_feet_timing")
+    assert env.observation_space.shape[0] == fixed.observation_space.shape[0] + 1
+    obs, _ = env.reset(seed=3)
+    for _ in range(3):
+        obs, _, _, _, info = env.step(np.zeros(env.action_space.shape))
+    assert obs[-1] == pytest.approx(env.unwrapped.sim.step_time_remaining, abs=1e-6)
+    assert info["step_time_remaining"] == pytest.approx(0.8 - 3 * 0.05, abs=1e-9)  # unpushed: the nominal step
+    fixed.close()
+    env.close()
