@@ -74,3 +74,24 @@ def test_envs_observe_the_time_left_in_the_step_with_adaptive_timing(env_id):
     assert info["step_time_remaining"] == pytest.approx(0.8 - 3 * 0.05, abs=1e-9)  # unpushed: the nominal step
     fixed.close()
     env.close()
+
+
+@pytest.mark.slow
+def test_the_robot_re_times_its_swing_and_recovers_a_push_fixed_timing_does_not():
+    """COMAN (whole-body QP): 150 N backward at 2.0 s falls with fixed timing and is recovered with
+    adaptive timing, whose shortened steps the swing foot follows (the steps end when planned or at
+    touchdown, all within 0.3-1.0 s); unpushed, the robot's steps keep 0.8 s."""
+    from ipf_env.coman.simulation import ComanSimulation
+
+    push = {"time": 2.0, "duration": 0.1, "force": [-150.0, 0.0, 0.0]}
+    out = {}
+    for nmpc in ("finite_feet", "finite_feet_timing"):
+        sim = ComanSimulation(stepping(nmpc, 5.0, [push], plant="coman"), record=False)
+        run(sim, 5.0)
+        out[nmpc] = sim
+    assert out["finite_feet"].fell and not out["finite_feet_timing"].fell
+    d = durations(out["finite_feet_timing"])
+    assert np.all(d >= 0.3 - 1e-9) and np.all(d <= 1.0 + 1e-9) and d.min() < 0.7
+    calm = ComanSimulation(stepping("finite_feet_timing", 3.3, plant="coman"), record=False)
+    run(calm, 3.3)
+    np.testing.assert_allclose(durations(calm), 0.8, atol=1e-9)
