@@ -87,6 +87,11 @@ class ComanSimulation:
         if controller is None:
             h = self.home_com_height + self.tracking.com_height_offset
             cfg = cfg.model_copy(update={"model": cfg.model.model_copy(update={"com_height": h})})
+            if cfg.timing.adaptive and cfg.timing.min_duration < self.tracking.min_step_duration:
+                # the robot's swing needs this long: adaptive timing shortens steps no further
+                low = self.tracking.min_step_duration
+                cfg = cfg.model_copy(update={"timing": cfg.timing.model_copy(
+                    update={"min_duration": low, "max_duration": max(cfg.timing.max_duration, low)})})
             controller = NMPC(cfg, self.gait, scenario.replan_period)
         self.controller = controller
         self.omega = controller.config.model.omega

@@ -68,6 +68,9 @@ class TrackingConfig(BaseModel):
         None, description="start the gait with the CoM velocity that puts the DCM on the gait's initial offset "
                           "(as the IPF plants start; point feet cannot shift their weight standing); None: "
                           "True for the whole-body QP, False for the servos")
+    min_step_duration: float = Field(
+        0.3, gt=0.0, le=2.0, description="shortest step the robot's swing can make, s: adaptive step timing "
+                                         "(timing.adaptive) shortens steps no further (0.2 s falls where 0.3 s recovers)")
     swing_land_fraction: float = Field(
         1.0, gt=0.5, le=1.0, description="the swing foot reaches the ground at this fraction of the swing")
     torso_feedback: float = Field(

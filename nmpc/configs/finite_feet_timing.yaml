@@ -60,7 +60,7 @@ sqp:
   scale: true
 timing:                # step-timing adaptation (the paper's second future work; docs/nmpc.md)
   adaptive: true
-  min_duration: 0.3    # s, shortest step
+  min_duration: 0.2    # s, shortest step (the point-feet gait's T; 0.3 s: 1.39x instead of 1.59x on IPFPush-v0)
   max_duration: 1.0    # s, longest step (its end stays inside the 1 s horizon)
-  candidates: 4        # other remaining durations tried when the plan needs CoP slack
+  candidates: 8        # other remaining durations tried when the plan needs CoP slack (4: 1.39x)
   trigger_slack: 0.001 # m

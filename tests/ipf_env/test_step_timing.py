@@ -44,7 +44,7 @@ def test_unpushed_gait_keeps_the_nominal_duration():
 @pytest.mark.parametrize("angle_deg,force", [(0.0, 300.0), (180.0, 200.0)])
 def test_a_push_shortens_the_step_within_the_bounds_and_the_support_switches_when_planned(angle_deg, force):
     """300 N forward / 200 N backward at 2.0 s: fixed timing falls (measured), adaptive timing recovers with
-    shorter steps; every step lasts 0.3-1.0 s, and each step ends exactly when the last plan made
+    shorter steps; every step lasts within the configured bounds (0.2-1.0 s), and each step ends exactly when the last plan made
     during it said (the plan's time + its remaining time)."""
     a = math.radians(angle_deg)
     push = {"time": 2.0, "duration": 0.1, "force": [force * math.cos(a), force * math.sin(a), 0.0]}
@@ -54,7 +54,8 @@ def test_a_push_shortens_the_step_within_the_bounds_and_the_support_switches_whe
     planned = run(sim, 6.0)
     assert fixed.fell and not sim.fell
     d = durations(sim)
-    assert np.all(d >= 0.3 - 1e-9) and np.all(d <= 1.0 + 1e-9) and d.min() < 0.8 - 1e-9
+    tc = sim.controller.config.timing
+    assert np.all(d >= tc.min_duration - 1e-9) and np.all(d <= tc.max_duration + 1e-9) and d.min() < 0.8 - 1e-9
     last_plan = {}
     for index, end in planned:  # the last plan of each step (later plans overwrite earlier ones)
         last_plan[index] = end
@@ -80,7 +81,7 @@ def test_envs_observe_the_time_left_in_the_step_with_adaptive_timing(env_id):
 def test_the_robot_re_times_its_swing_and_recovers_a_push_fixed_timing_does_not():
     """COMAN (whole-body QP): 150 N backward at 2.0 s falls with fixed timing and is recovered with
     adaptive timing, whose shortened steps the swing foot follows (the steps end when planned or at
-    touchdown, all within 0.3-1.0 s); unpushed, the robot's steps keep 0.8 s."""
+    touchdown, all within the configured bounds); unpushed, the robot's steps keep 0.8 s."""
     from ipf_env.coman.simulation import ComanSimulation
 
     push = {"time": 2.0, "duration": 0.1, "force": [-150.0, 0.0, 0.0]}
@@ -91,7 +92,8 @@ def test_the_robot_re_times_its_swing_and_recovers_a_push_fixed_timing_does_not(
         out[nmpc] = sim
     assert out["finite_feet"].fell and not out["finite_feet_timing"].fell
     d = durations(out["finite_feet_timing"])
-    assert np.all(d >= 0.3 - 1e-9) and np.all(d <= 1.0 + 1e-9) and d.min() < 0.7
+    tc = out["finite_feet_timing"].controller.config.timing
+    assert np.all(d >= tc.min_duration - 1e-9) and np.all(d <= tc.max_duration + 1e-9) and d.min() < 0.7
     calm = ComanSimulation(stepping("finite_feet_timing", 3.3, plant="coman"), record=False)
     run(calm, 3.3)
     np.testing.assert_allclose(durations(calm), 0.8, atol=1e-9)
