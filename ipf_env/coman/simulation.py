@@ -24,9 +24,10 @@ from tqdm.auto import tqdm
 
 from ipf_env.coman.estimation import estimated_state
 from ipf_env.coman.model import OTHER, ComanIndex, index_model, scene_path
+from ipf_env.coman.references import joint_targets
 from ipf_env.coman.startup import start_moving, weight_shift
 from ipf_env.coman.trackers import Tracker, make_tracker
-from ipf_env.coman.tracking import SwingFoot, TrackingConfig, WholeBodyTracker, quintic_step, roll_pitch, swing_height
+from ipf_env.coman.tracking import SwingFoot, TrackingConfig, WholeBodyTracker, roll_pitch
 from ipf_env.scenarios.config import Scenario
 from ipf_env.scenarios.protocol import ticks
 from ipf_env.scenarios.pushes import Push, force_at
@@ -304,7 +305,7 @@ class ComanSimulation:
         while self.tick < end:
             n = min(self.ik_ticks, end - self.tick)
             t_next = (self.tick + n) * self.h
-            q_next = self._targets(t_next, n * self.h).copy()
+            q_next = joint_targets(self, t_next, n * self.h).copy()
             force = force_at(self.pushes, self.time)
             # split the interval at push boundaries so that forces start and stop on time
             self._integrate(q_prev, q_next, n, force)
@@ -327,48 +328,6 @@ class ComanSimulation:
         tc = self.tracking
         landing = tc.hold_fraction + (1.0 - tc.hold_fraction) * tc.swing_land_fraction
         return self.phase >= landing and self.in_contact(OTHER[self.stance_side(self.step_index)])
-
-    def _targets(self, t: float, dt: float) -> np.ndarray:
-        """IK solution for the references at gait time ``t`` (swing foot advanced by ``dt``)."""
-        plan = self.plan
-        elapsed = t + self.shift_ticks * self.h - plan.time
-        pos, _, _ = plan.sample(elapsed)
-        tc = self.tracking
-        T = self.clock.duration
-        phase = self.clock.phase(t, self.step_index)
-        stance = self.stance_side(self.step_index)
-        swing = OTHER[stance]
-        target = plan.footholds[0]
-        if phase > tc.hold_fraction:
-            swing_T = (1.0 - tc.hold_fraction) * T
-            psi = (phase - tc.hold_fraction) / (1.0 - tc.hold_fraction)
-            remaining_xy = max((1.0 - tc.settle_fraction) * swing_T - psi * swing_T + dt, 0.0)
-            sw = self.swing
-            for k in (0, 1):
-                sw.pos[k], sw.vel[k], sw.acc[k] = quintic_step(sw.pos[k], sw.vel[k], sw.acc[k], float(target[k]),
-                                                               remaining_xy, dt)
-            z0 = sw.start[2]
-            z1 = float(target[2]) + self.ix.ankle_to_sole - tc.touchdown_depth
-            z = swing_height(min(psi / tc.swing_land_fraction, 1.0), z0, z1, tc.lift)
-            self.ankle_target[swing] = np.array([sw.pos[0], sw.pos[1], z])
-        com_target = pos[:3]
-        if tc.com_feedback > 0.0:
-            com_target = com_target + tc.com_feedback * dt * (pos[:3] - self.data.subtree_com[self.ix.root_body])
-        q = self.tracker.solve(com_target, pos[3:], self.ankle_target)
-        if tc.controller == "servo":  # the whole-body QP computes its own torques
-            # the planned ground reaction force m (cdd + g), at the planned CoP, on the stance foot
-            k = plan.interval(elapsed)
-            F = self.tracker.mass * (plan.com_acc[k] + np.array([0.0, 0.0, self.tracker.gravity]))
-            cop = np.array([plan.cop[k, 0], plan.cop[k, 1], self._support[2]])
-            self.tracker.feedforward({stance: (F, cop)})
-        if tc.torso_feedback > 0.0:
-            # on a point contact the ankle is passive: the torso's world angle (the NMPC's flywheel)
-            # is set by the stance hip alone, so that loop is closed in the world frame
-            roll, pitch = roll_pitch(self.data.xmat[self.ix.torso_body].reshape(3, 3))
-            leg = self.ix.qpos_leg[stance]  # HipSag, HipLat, HipYaw, KneeSag, AnkLat, AnkSag
-            q[leg[0]] += tc.torso_feedback * (pitch - pos[4])
-            q[leg[1]] += tc.torso_feedback * (roll - pos[3])
-        return q
 
     def _finish_step(self) -> None:
         """End of a step: the swing foot becomes the support; record the final DCM offset."""
