@@ -1,10 +1,10 @@
-"""Torque-level whole-body control of COMAN (``tracking.controller: wbc``).
+"""Torque-level whole-body control of COMAN (``tracking.controller: wbc``, the default).
 
-On a point contact the ankle cannot act on the ground and position servos fight the
-unactuated pendulum (docs/coman.md, *Point feet on the robot*). This controller instead solves, at
-every physics step, one QP over the joint accelerations ``qdd`` (all ``nv`` dofs) and the
-contact forces ``f`` of the feet on the ground (3 per contact point: the sphere of a point
-foot, the four sole corners of a box foot):
+Position servos do not realise the plan at step switches and sideways, and on a point contact
+they fight the unactuated pendulum (docs/coman.md). This controller solves, once per
+``wbc.period`` (10 ms) and at every touchdown or lift-off, one QP over the joint accelerations
+``qdd`` (all ``nv`` dofs) and the contact forces ``f`` of the feet on the ground (3 per
+contact point: the sphere of a point foot, the four sole corners of a box foot):
 
     min  sum_i w_i |A_i [qdd; f] - b_i|^2 + reg |[qdd; f]|^2
     s.t. M_base qdd + h_base = J_c,base^T f          (floating-base rows of M qdd + h = S^T tau + J_c^T f)
@@ -20,12 +20,15 @@ puts the CoP of *all* the contact forces (both feet in double support) at the pl
 
 with tasks: ``f = m (cdd_plan + PD + g)`` (the NMPC's CoM acceleration, i.e. the centroidal
 force), the torso's world roll/pitch following the plan's flywheel angles (yaw held at 0),
-the pelvis and both feet level, the swing ankle on the tracker's swing trajectory, the
-whole-body IK solution as a weak posture reference for legs and waist and a firm one for the
-arms (they swing up into a low ceiling otherwise). Each task and constraint is a function of
-:mod:`ipf_env.coman.qp_pieces`, composed here in a fixed order. The joint torques
-``tau = M_a qdd + h_a - J_c,a^T f`` go to the actuators, turned into torque motors.
-A failed QP keeps the previous torques and is counted (``wbc_failures`` in the summary).
+the pelvis and the swing foot level (a box foot on the ground is held by its contact rows), the
+swing ankle on the tracker's swing trajectory, the whole-body IK solution as a weak posture
+reference for legs and waist and a firm one for the arms (they swing up into a low ceiling
+otherwise). Each task and constraint is a function of :mod:`ipf_env.coman.qp_pieces`, composed
+here in a fixed order into a problem preallocated per set of contact feet; DAQP solves it with
+the joint ranges and ``f_z >= 0`` as bounds and the torque limits as two-sided rows. The joint
+torques ``tau = M_a qdd + h_a - J_c,a^T f`` go to the actuators, with joint-level feedback about
+the predicted motion until the next solve (:class:`ipf_env.coman.trackers.QPTracker`). A failed
+QP keeps the previous torques and is counted (``wbc_failures`` in the summary).
 """
 
 from __future__ import annotations
