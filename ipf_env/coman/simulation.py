@@ -2,13 +2,17 @@
 
 The NMPC runs on the *measured* state: whole-body CoM (``subtree_com`` of the pelvis) and
 its velocity, torso roll/pitch and rates, the stance foot's ankle position. Between two
-solves a tracker (:mod:`ipf_env.coman.trackers`: position servos on the IK solution of
-:mod:`ipf_env.coman.tracking`, or the torque-level whole-body QP) realises the plan. Pushes are ``xfrc_applied`` on the pelvis.
+solves a tracker (:mod:`ipf_env.coman.trackers`: the torque-level whole-body QP, the default,
+or position servos on the IK solution of :mod:`ipf_env.coman.tracking`) realises the plan.
+Pushes are ``xfrc_applied`` on the pelvis.
 
 Timeline: the simulation clock starts at 0 with the robot in the ``home`` keyframe (both
-feet flat, knees bent); it shifts its weight in double support onto the first stance foot,
-reaching the gait's initial DCM offset at rest, and the gait starts at
-``tracking.weight_shift_duration`` (1.2 s). Pushes and outputs use the simulation clock.
+feet flat, knees bent). With the QP the gait starts at once, with the CoM velocity that puts
+the DCM on the gait's initial offset (``tracking.start_moving``); the servos first shift the
+weight in double support onto the first stance foot, reaching that offset at rest, and the gait
+starts at ``tracking.weight_shift_duration`` (1.2 s; ``gait_start``). Pushes and outputs use the
+simulation clock. With adaptive step timing a step ends when the plan says or at touchdown
+(:class:`~ipf_env.scenarios.step_clock.StepClock`).
 :class:`ComanSimulation` advances one control period per :meth:`control_step`, like
 :class:`~ipf_env.ipf.simulation.IPFSimulation`.
 """
