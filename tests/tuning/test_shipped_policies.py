@@ -103,3 +103,17 @@ if __name__ == "__main__":
     DATA.parent.mkdir(exist_ok=True)
     DATA.write_text(json.dumps(record(), indent=1))
     print(f"wrote {DATA}")
+
+
+def test_shipped_coman_best_constant_loads_and_acts_its_vector():
+    """``--controller best-constant`` on ComanPush-v0 is the shipped CMA-ES vector (one per strategy
+    group, inside the action box), whatever the observation, and says which env it was found on."""
+    env_id = "ipf_env/ComanPush-v0"
+    data = json.loads(shipped(env_id, "best-constant").read_text())
+    assert data["env"] == env_id and data["groups"] == ["com", "height", "hip", "stepping", "ankle"]
+    vec = np.array(data["action"])
+    assert vec.shape == (5,) and np.all(np.abs(vec) <= 1.0)
+    ctl = load_controller("best-constant", 5, env_id)
+    rng = np.random.default_rng(0)
+    for _ in range(3):
+        np.testing.assert_allclose(ctl.act(rng.normal(size=25).astype(np.float32)), vec, atol=1e-7)
