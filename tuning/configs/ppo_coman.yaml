@@ -1,5 +1,6 @@
 # PPO weight scheduler on the MuJoCo COMAN (finite feet, stepping in place), random pushes
-# of 0-250 N in any direction at 1.5-3.5 s on the simulation clock (the gait starts at 1.2 s).
+# of 0-250 N in any direction at 1.5-3.5 s (the whole-body QP, the default tracker, steps from t = 0;
+# with the servos the gait starts at 1.2 s).
 name: ppo_coman
 algorithm: ppo
 env: ipf_env/ComanPush-v0
