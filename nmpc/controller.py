@@ -93,8 +93,7 @@ class NMPC:
         hi = min(tc.max_duration - gs.elapsed, self.config.horizon.duration)
         if hi < lo - 1e-9:
             return []
-        grid = lo if tc.candidates == 1 else None
-        values = [grid] if grid is not None else list(np.linspace(lo, hi, tc.candidates))
+        values = np.linspace(lo, hi, tc.candidates)
         # on the grid t_rem + k r of this step, so later replans stay on it (bounded structure cache)
         out = []
         for v in values:

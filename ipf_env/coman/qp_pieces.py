@@ -50,14 +50,7 @@ class WholeBodyProblem:
             s = self.rows[name]
             self.sense[n + s.start:n + s.stop] = 5
         self.tasks: list[str] = []
-        self._constants: dict[str, np.ndarray] = {}
-
-    def constant(self, name: str, make):
-        """A matrix that depends on the layout only (``make()``, evaluated once and kept)."""
-        value = self._constants.get(name)
-        if value is None:
-            value = self._constants[name] = make()
-        return value
+        self._fixed: dict[str, tuple[np.ndarray, float, str]] = {}
 
     def fix_task(self, name: str, A: np.ndarray, weight: float, on: str = "qdd") -> None:
         """A task whose matrix depends on the layout only: its ``w A^T A`` is kept in ``P`` for every
@@ -65,9 +58,11 @@ class WholeBodyProblem:
         s = self._slice(on)
         self._P0[s, s] += weight * A.T @ A
         self.P[:] = self._P0
+        self._fixed[name] = (A, weight, on)
 
-    def add_task_target(self, name: str, A: np.ndarray, b: np.ndarray, weight: float, on: str = "qdd") -> None:
-        """The target ``b`` of a task fixed with :meth:`fix_task` (the same ``A`` and weight)."""
+    def add_task_target(self, name: str, b: np.ndarray) -> None:
+        """This solve's target ``b`` of the task ``name`` fixed with :meth:`fix_task`."""
+        A, weight, on = self._fixed[name]
         self.q[self._slice(on)] -= weight * (A.T @ b)
         self.tasks.append(name)
 

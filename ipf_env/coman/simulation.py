@@ -329,9 +329,7 @@ class ComanSimulation:
         """Adaptive timing: the swing foot on the ground once it should be landing ends the step."""
         if not self.clock.adaptive:
             return False
-        tc = self.tracking
-        landing = tc.hold_fraction + (1.0 - tc.hold_fraction) * tc.swing_land_fraction
-        return self.phase >= landing and self.in_contact(OTHER[self.stance_side(self.step_index)])
+        return self.phase >= self.tracking.landing_phase and self.in_contact(OTHER[self.stance_side(self.step_index)])
 
     def _finish_step(self) -> None:
         """End of a step: the swing foot becomes the support; record the final DCM offset."""

@@ -137,7 +137,7 @@ class QPTracker:
     def before_step(self) -> None:
         sim = self.sim
         feet_down = int(np.bitwise_or.reduce(self._geom_bits[sim.data.contact.geom], axis=None)) if sim.data.ncon else 0
-        if sim.tick - self._solved_at >= self.period_ticks or feet_down != self._feet_down or sim.tick == 0:
+        if sim.tick - self._solved_at >= self.period_ticks or feet_down != self._feet_down:
             self._feet_down = feet_down
             self.solve()
             self._solved_at = sim.tick
@@ -160,9 +160,8 @@ class QPTracker:
             # when it scuffs the ground on its way
             tc = sim.tracking
             ph = sim.phase
-            landing = tc.hold_fraction + (1.0 - tc.hold_fraction) * tc.swing_land_fraction
             touching = tuple(s for s in ("L", "R") if sim.in_contact(s)
-                             and (s == stance or ph < tc.hold_fraction or ph >= landing))
+                             and (s == stance or ph < tc.hold_fraction or ph >= tc.landing_phase))
         cop = None
         if not self.qp.point_feet:  # the plan's CoP of this interval, on the support
             k = plan.interval(sim.time - plan.time)

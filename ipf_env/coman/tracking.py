@@ -79,6 +79,11 @@ class TrackingConfig(BaseModel):
                     "rad/rad; for point feet, whose passive ankle leaves the torso's world angle to the stance hip")
 
 
+    @property
+    def landing_phase(self) -> float:
+        """Fraction of the step at which the swing foot should be on the ground again."""
+        return self.hold_fraction + (1.0 - self.hold_fraction) * self.swing_land_fraction
+
     @model_validator(mode="after")
     def _resolve_start(self) -> TrackingConfig:
         """The start that goes with the controller, where the file does not say: the servos shift the

@@ -157,7 +157,6 @@ class WholeBodyQP:
         self._swing_side: str | None = None
         self._swing_prev = np.zeros(3)
         self._swing_vel = np.zeros(3)
-        self._swing_prev_obj = None
         self.failures = 0
         self.last_force = np.zeros(3)
         self.last_qdd = np.zeros(nv)
@@ -289,9 +288,7 @@ class WholeBodyQP:
         com, com_vel = d.subtree_com[ix.root_body], d.subtree_linvel[ix.root_body]
         cdd = ref_acc[:3] + c.kp_com * (ref_pos[:3] - com) + c.kd_com * (ref_vel[:3] - com_vel)
         if k:
-            # target of the fixed task (its A^T b is the force repeated per point)
-            qp.q[nv:] -= c.w_force * np.tile(centroidal_force(self.mass, cdd, self.gravity), k)
-            qp.tasks.append("centroidal_force")
+            qp.add_task_target("centroidal_force", centroidal_force(self.mass, cdd, self.gravity))
         if k and cop is not None and not self.point_feet and c.w_cop > 0.0:
             qp.add_task("cop", *cop_task(points, cop), c.w_cop, on="force")
         # the qdd tasks' Jacobians go into preallocated rows: torso 0:3, pelvis 3:6, swing foot level
@@ -329,10 +326,9 @@ class WholeBodyQP:
         target = swing_target
         if self._swing_side != swing:
             self._swing_side, self._swing_prev, self._swing_vel = swing, target.copy(), np.zeros(3)
-        elif target is not self._swing_prev_obj and not np.array_equal(target, self._swing_prev):
+        elif not np.array_equal(target, self._swing_prev):
             self._swing_vel = (target - self._swing_prev) / dt
             self._swing_prev = target.copy()
-        self._swing_prev_obj = target
         b[9:12] = point_task(J[9:12], dJ_qd[9:12], qd, ankle, target, self._swing_vel, c.kp_swing, c.kd_swing)[1]
         w[9:12] = 0.0 if swing in feet else c.w_swing
         qp.add_task("motion", J, b, w)
