@@ -235,6 +235,9 @@ class NMPCConfig(_Frozen):
     def with_sqp(self, **changes: object) -> NMPCConfig:
         return self.model_copy(update={"sqp": SQPConfig(**{**self.sqp.model_dump(), **changes})})
 
+    def with_timing(self, **changes: object) -> NMPCConfig:
+        return self.model_copy(update={"timing": TimingConfig(**{**self.timing.model_dump(), **changes})})
+
     def with_cop(self, **changes: object) -> NMPCConfig:
         return self.model_copy(update={"cop": CopConfig(**{**self.cop.model_dump(), **changes})})
 

@@ -76,6 +76,12 @@ class NMPC:
         # the QP builders depend on H: rebuilt lazily, for the structures actually used
         self._structures = {k: (s, None) for k, (s, _) in self._structures.items()}
 
+    def set_timing(self, **changes: object) -> None:
+        """Replace step-timing settings (``TimingConfig`` fields, validated), e.g. a scheduled
+        trigger or longest step; the warm start and the QP structures are kept (they do not
+        depend on them)."""
+        self.config = self.config.with_timing(**changes)
+
     def gait_state(self, time_in_gait: float, support: np.ndarray, step_index: int | None = None,
                    time_remaining: float | None = None, elapsed: float | None = None) -> GaitState:
         """The gait state for this controller's horizon (helper for simulations)."""

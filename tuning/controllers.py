@@ -95,8 +95,49 @@ def _algorithm_of(path: Path):
     return algos[name]
 
 
+#: Environment kwargs that are part of a controller (they set its action and observation spaces or
+#: the NMPC it schedules), unlike the training distribution (pushes, rewards, episode length): a
+#: trained controller is evaluated with the ones it was trained with.
+CONTROLLER_ENV_KWARGS = ("nmpc", "adjust_timing", "timing_log_range", "adjusted_weights", "log_range")
+
+
+def split_spec(spec: str) -> tuple[str, dict]:
+    """``NAME[@KEY=VALUE[,KEY=VALUE...]]`` -> (NAME, env kwargs); values are JSON when they parse,
+    strings otherwise, e.g. ``hand-tuned@nmpc=finite_feet_timing``."""
+    name, _, rest = spec.partition("@")
+    kwargs = {}
+    for item in filter(None, rest.split(",")):
+        key, eq, value = item.partition("=")
+        if not eq or key not in CONTROLLER_ENV_KWARGS:
+            raise ConfigError(f"--controller {spec!r}: {item!r} must be KEY=VALUE with KEY one of "
+                              f"{list(CONTROLLER_ENV_KWARGS)}")
+        try:
+            kwargs[key] = json.loads(value)
+        except json.JSONDecodeError:
+            kwargs[key] = value
+    return name, kwargs
+
+
+def controller_env_kwargs(spec: str, env_id: str) -> dict:
+    """The environment kwargs a controller needs: those of its training run (a policy's
+    ``config.yaml``, a constant's ``env_kwargs``; only :data:`CONTROLLER_ENV_KWARGS`), then the
+    ones given after ``@`` in the spec."""
+    import yaml
+
+    name, extra = split_spec(spec)
+    path = shipped(env_id, name) if name in ("best-constant", "learned") else Path(name)
+    trained: dict = {}
+    if path.suffix == ".zip" and path.with_name("config.yaml").exists():
+        trained = (yaml.safe_load(path.with_name("config.yaml").read_text()) or {}).get("env_kwargs", {})
+    elif path.suffix == ".json" and path.exists():
+        trained = json.loads(path.read_text()).get("env_kwargs", {})
+    return {**{k: v for k, v in trained.items() if k in CONTROLLER_ENV_KWARGS}, **extra}
+
+
 def load_controller(spec: str, action_dim: int, env_id: str = "ipf_env/IPFPush-v0") -> Controller:
-    """``hand-tuned``, ``best-constant`` or ``learned`` (shipped for ``env_id``), a constant .json or a policy .zip."""
+    """``hand-tuned``, ``best-constant`` or ``learned`` (shipped for ``env_id``), a constant .json or a
+    policy .zip; an ``@KEY=VALUE`` suffix (env kwargs, :func:`split_spec`) is not part of the controller."""
+    spec = split_spec(spec)[0]
     if spec == "hand-tuned":
         return ConstantController(np.zeros(action_dim, np.float32), "hand-tuned")
     named = spec in ("best-constant", "learned")

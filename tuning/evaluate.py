@@ -3,6 +3,10 @@
     python -m tuning.evaluate --controller hand-tuned|best-constant|learned|RUN/policy.zip|C.json
         --env ipf_env/IPFPush-v0 --forces 0:300:20 --directions 8 --phases 4 --seed 0 --out DIR
 
+A controller runs with the env kwargs it was trained with (the NMPC, ``adjust_timing``, ...:
+``tuning.controllers.CONTROLLER_ENV_KWARGS``); ``NAME@KEY=VALUE,...`` adds some, e.g.
+``hand-tuned@nmpc=finite_feet_timing`` (Table II with adaptive step timing).
+
 Writes ``DIR/summary.json`` (max recoverable force per direction and overall with 95 %
 CIs, success rate per cell, the seeds), ``DIR/results.csv`` (one row per episode) and the
 plots ``success_vs_force.png`` and ``max_force_polar.png``.
@@ -11,6 +15,7 @@ plots ``success_vs_force.png`` and ``max_force_polar.png``.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import sys
 import time
@@ -21,6 +26,7 @@ import gymnasium as gym
 from nmpc.exceptions import ConfigError
 
 from .cells import CellStore
+from .controllers import controller_env_kwargs
 from .executor import add_executor_arguments, make_executor
 from .report import plot_polar, plot_success_vs_force, save_summary, summarize, write_csv
 from .sweep import SweepSpec, parse_forces, sweep_cells
@@ -54,10 +60,23 @@ def spec_from_args(args) -> SweepSpec:
                      direction_offset_deg=args.direction_offset)
 
 
+def with_controller_kwargs(spec: SweepSpec, controller: str) -> SweepSpec:
+    """The sweep with the env kwargs the controller needs (:func:`controller_env_kwargs`) added;
+    a different value given for one of them is an error."""
+    have = dict(spec.env_kwargs)
+    need = controller_env_kwargs(controller, spec.env_id)
+    clash = {k: (have[k], v) for k, v in need.items() if k in have and have[k] != v}
+    if clash:
+        raise ConfigError(f"controller {controller!r} needs env kwargs {need}; --env-kwargs sets "
+                          + ", ".join(f"{k} = {a!r} (needs {b!r})" for k, (a, b) in clash.items()))
+    return dataclasses.replace(spec, env_kwargs=tuple(sorted({**have, **need}.items())))
+
+
 def evaluate(controller: str, spec: SweepSpec, out: Path, workers: int = 2, progress: bool = True,
              executor=None, full_grid: bool = False) -> dict:
     """Run (or resume, from ``out/cells.jsonl``) the sweep and write its summary, CSV and plots."""
     start = time.perf_counter()
+    spec = with_controller_kwargs(spec, controller)
     store = CellStore(out, spec, controller)
     if store.reused and progress:
         print(f"{out}: reusing {store.reused} finished episodes of this sweep", file=sys.stderr)

@@ -2,7 +2,13 @@
 
 One environment step is one NMPC replan. The action ``a in [-1, 1]^n`` sets the cost
 weights to Table II's values times ``10 ** (a_i * log_range)`` for the weights of group
-``i`` (``adjusted_weights``); ``a = 0`` is exactly the hand-tuned controller. Pushes are
+``i`` (``adjusted_weights``); ``a = 0`` is exactly the hand-tuned controller. With
+``adjust_timing=True`` (adaptive step timing only, e.g. ``nmpc="finite_feet_timing"``) one more
+action ``u`` (the last) sets how readily the current step ends: ``u = 0`` is the configured NMPC;
+``u > 0`` raises the slack that triggers a shorter step to ``trigger_slack * 10^(u *
+timing_log_range)`` (``u = 1``: the nominal duration unless the plan fails by metres); ``u < 0``
+caps the step's duration at ``T + u (T - min_duration)`` (``u = -1``: end it as soon as the
+shortest step allows, never before the next replan). Pushes are
 drawn from ``self.np_random`` at reset (or given as a fixed list); the episode terminates
 when the robot falls and is truncated after ``episode_duration`` (6 s: the registered
 ``max_episode_steps`` = 120 at the default 20 Hz replanning).
@@ -71,6 +77,10 @@ class PushEnvConfig(BaseModel):
     adjusted_weights: str | tuple[str, ...] = Field(
         "strategies", description="'strategies' (5 groups), 'all' (18 weights) or a list of weight names")
     log_range: float = Field(1.0, gt=0.0, le=4.0, description="weights span Table II x 10^[-log_range, log_range]")
+    adjust_timing: bool = Field(
+        False, description="one more action: how readily the current step ends (adaptive-timing NMPC only)")
+    timing_log_range: float = Field(
+        4.0, gt=0.0, le=8.0, description="adjust_timing, u > 0: trigger slack x 10^(u timing_log_range)")
     push_force_range: tuple[float, float] = Field((0.0, 200.0), description="push magnitude range, N")
     push_direction_range: tuple[float, float] = Field((-math.pi, math.pi), description="push direction range, rad (0 = +x)")
     push_onset_range: tuple[float, float] = Field(
@@ -125,9 +135,14 @@ class PushEnvConfig(BaseModel):
 
     @property
     def group_names(self) -> tuple[str, ...]:
+        """Names of the weight groups (one action each; ``adjust_timing`` adds ``timing`` after them)."""
         if self.adjusted_weights == "strategies":
             return tuple(STRATEGY_GROUPS)
         return tuple(g[0] for g in self.groups)
+
+    @property
+    def action_names(self) -> tuple[str, ...]:
+        return self.group_names + (("timing",) if self.adjust_timing else ())
 
     def scenario(self, duration: float = 60.0) -> Scenario:
         robot_points = self.plant == "coman" and self.feet == "point"
@@ -169,9 +184,13 @@ class PushRecoveryEnv(gym.Env):
         self.sim: Simulation = self._make_simulation(self.config)
         self.metadata = {**self.metadata, "render_fps": int(round(1.0 / self.sim.dt))}
         self._base_weights = self.sim.controller.config.weights
-        n = len(self.config.groups)
+        self._base_timing = self.sim.controller.config.timing
+        self._timing = bool(self._base_timing.adaptive)
+        if self.config.adjust_timing and not self._timing:
+            raise ConfigError(f"adjust_timing = True needs an NMPC with adaptive step timing (timing.adaptive), "
+                              f"e.g. nmpc='finite_feet_timing'; got nmpc = {self.sim.controller.config.name!r}")
+        n = len(self.config.action_names)
         self.action_space = spaces.Box(-1.0, 1.0, (n,), dtype=np.float32)
-        self._timing = bool(self.sim.controller.config.timing.adaptive)
         self.obs_dim = 20 + n + int(self._timing)
         self.observation_space = spaces.Box(-OBS_BOUND, OBS_BOUND, (self.obs_dim,), dtype=np.float32)
         self._action = np.zeros(n)
@@ -192,7 +211,7 @@ class PushRecoveryEnv(gym.Env):
     def weights_for(self, action: np.ndarray):
         """Table II weights times 10^(a_i log_range) for the weights of group i."""
         factors = {}
-        for a, group in zip(np.asarray(action, float), self.config.groups):
+        for a, group in zip(np.asarray(action, float)[:len(self.config.groups)], self.config.groups, strict=True):
             for name in group:
                 factors[name] = 10.0 ** (float(a) * self.config.log_range)
         return self._base_weights.scaled(factors)
@@ -224,10 +243,26 @@ class PushRecoveryEnv(gym.Env):
         self._n_steps = 0
         return self._observation(), self._info(0.0, {}, False)
 
+    def timing_for(self, u: float) -> tuple[float, float | None]:
+        """``adjust_timing``: (trigger slack, m; longest duration of the current step, s, or None)."""
+        base, T = self._base_timing, self.sim.gait.step_duration
+        if u >= 0.0:
+            return base.trigger_slack * 10.0 ** (u * self.config.timing_log_range), None
+        return base.trigger_slack, max(T + u * (T - base.min_duration), base.min_duration)
+
     def _apply_action(self, action: np.ndarray) -> None:
         if self._applied is not None and np.array_equal(action, self._applied):
             return
-        self.sim.controller.set_weights(self.weights_for(action))
+        controller = self.sim.controller
+        n = len(self.config.groups)
+        if self._applied is None or not np.array_equal(action[:n], self._applied[:n]):
+            controller.set_weights(self.weights_for(action))
+        if self.config.adjust_timing:
+            trigger, cap = self.timing_for(float(action[n]))
+            # the NMPC's candidates stay within the cap; the clock ends a longer current step there
+            controller.set_timing(trigger_slack=trigger,
+                                  max_duration=self._base_timing.max_duration if cap is None else cap)
+            self.sim.clock.set_cap(cap, self.sim.dt)
         self._applied = np.array(action, copy=True)
 
     def step(self, action):
@@ -301,7 +336,8 @@ class PushRecoveryEnv(gym.Env):
             "qp_failures": int(sim.controller.qp_failures),
             "step_index": int(sim.step_index),
             "step_time_remaining": float(sim.step_time_remaining),
-            "log_weights": (self._action * self.config.log_range).tolist(),
+            "log_weights": (self._action[:len(self.config.groups)] * self.config.log_range).tolist(),
+            "step_duration": float(sim.clock.duration),
         })
         if episode_end:
             times = self._solve_times or [0.0]

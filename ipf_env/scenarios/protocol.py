@@ -15,6 +15,7 @@ import numpy as np
 
 from ipf_env.scenarios.pushes import Push
 from ipf_env.scenarios.results import SimulationResult
+from ipf_env.scenarios.step_clock import StepClock
 from nmpc import NMPC, IPFState, Plan
 from nmpc.exceptions import ConfigError
 from nmpc.gait import GaitConfig
@@ -32,6 +33,7 @@ class Simulation(Protocol):
     fell: bool
     fall_time: float | None
     step_index: int
+    clock: StepClock  # when the current step ends (a scheduler may cap it: StepClock.set_cap)
 
     @property
     def dt(self) -> float:

@@ -4,7 +4,8 @@ Both plants keep one :class:`StepClock`. With fixed timing step ``n`` spans ``[n
 of the gait clock, as before; with ``timing.adaptive`` each plan says how long the current step
 still lasts (``Plan.time_remaining``) and the clock moves the step's end there; the next step
 starts when it ends (or, on the robot, when the swing foot touches down) and lasts ``T`` until a
-plan says otherwise. Times are in physics ticks of the gait clock.
+plan says otherwise. A scheduler (the envs' ``adjust_timing`` action) may also cap the current
+step's duration (:meth:`StepClock.set_cap`). Times are in physics ticks of the gait clock.
 """
 
 from __future__ import annotations
@@ -22,6 +23,8 @@ class StepClock:
     nominal: float = 0.0  # gait.step_duration, s (fixed timing's phase uses it as before)
     start: int = 0
     end: int = 0
+    cap: int | None = None  # longest duration of the current step, ticks (None: no cap)
+    cap_floor: int = 1  # a capped step still lasts this long after the tick the cap applies at
 
     def __post_init__(self) -> None:
         self.reset()
@@ -46,9 +49,17 @@ class StepClock:
     def gait_state(self, controller, t: float, support, step_index: int, tick: int) -> GaitState:
         """The NMPC's gait state at gait time ``t`` (with adaptive timing: this step's remaining and
         elapsed time)."""
+        if self.adaptive and self.cap is not None:
+            self.end = min(self.end, max(self.start + self.cap, tick + self.cap_floor))
         if not self.adaptive:
             return controller.gait_state(t, support, step_index)
         return controller.gait_state(t, support, step_index, self.remaining(tick), (tick - self.start) * self.h)
+
+    def set_cap(self, duration: float | None, floor: float) -> None:
+        """Adaptive timing: the current (and every later) step lasts at most ``duration`` s, but never
+        ends sooner than ``floor`` s after the replan that applies the cap (None: no cap)."""
+        self.cap = None if duration is None else max(int(round(duration / self.h)), 1)
+        self.cap_floor = max(int(round(floor / self.h)), 1)
 
     def follow(self, plan, tick: int) -> None:
         """Adaptive timing: the current step ends where the new plan says (never before the next tick)."""

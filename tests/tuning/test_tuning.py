@@ -176,3 +176,31 @@ def test_shipped_controllers_load():
         ctl = load_controller(name, 5, "ipf_env/IPFPush-v0")
         a = np.asarray(ctl.act(obs), np.float32)
         assert a.shape == (5,) and np.all(np.abs(a) <= 1.0)
+
+
+def test_controllers_carry_the_env_kwargs_they_were_trained_with(tmp_path):
+    """A policy's config.yaml names its NMPC and timing action; sweeps build its env with them, a
+    clashing --env-kwargs is refused, and @KEY=VALUE adds kwargs to any controller."""
+    from tuning.controllers import controller_env_kwargs, split_spec
+    from tuning.evaluate import with_controller_kwargs
+
+    assert split_spec("hand-tuned@nmpc=finite_feet_timing,adjust_timing=true") == (
+        "hand-tuned", {"nmpc": "finite_feet_timing", "adjust_timing": True})
+    with pytest.raises(ConfigError, match="push_force_range"):
+        split_spec("hand-tuned@push_force_range=[0,1]")
+    (tmp_path / "policy.zip").write_bytes(b"")
+    (tmp_path / "config.yaml").write_text(yaml.safe_dump({"env_kwargs": {
+        "nmpc": "finite_feet_timing", "adjust_timing": True, "push_force_range": [80.0, 320.0]}}))
+    policy = str(tmp_path / "policy.zip")
+    assert controller_env_kwargs(policy, "ipf_env/IPFPush-v0") == {"nmpc": "finite_feet_timing", "adjust_timing": True}
+    spec = SweepSpec("ipf_env/IPFPush-v0", (0.0,), 1, 1, seed=0, env_kwargs=(("walking", False),))
+    merged = dict(with_controller_kwargs(spec, policy).env_kwargs)
+    assert merged == {"walking": False, "nmpc": "finite_feet_timing", "adjust_timing": True}
+    clash = SweepSpec("ipf_env/IPFPush-v0", (0.0,), 1, 1, seed=0, env_kwargs=(("nmpc", "finite_feet"),))
+    with pytest.raises(ConfigError, match="nmpc = 'finite_feet'"):
+        with_controller_kwargs(clash, policy)
+    # the spec with its kwargs runs: hand-tuned with the timing action at 0 in a 6-action env
+    timed = with_controller_kwargs(SweepSpec("ipf_env/IPFPush-v0", (50.0,), 1, 1, seed=0),
+                                   "hand-tuned@nmpc=finite_feet_timing,adjust_timing=true")
+    assert run_sweep(timed, "hand-tuned@nmpc=finite_feet_timing,adjust_timing=true", workers=1,
+                     progress=False).all()
