@@ -20,16 +20,23 @@ import numpy as np
 import pytest
 
 import ipf_env  # noqa: F401  (registers the env ids)
-from tuning.controllers import PolicyController, load_controller, shipped
+from tuning.controllers import PolicyController, controller_env_kwargs, load_controller, shipped
 
 DATA = Path(__file__).with_name("data") / "shipped_actions.json"
 ENVS = ("ipf_env/IPFPush-v0", "ipf_env/IPFPushPointFeet-v0")
+#: (env, kind) of every shipped controller pinned here (ComanPush-v0's best constant: below)
+CASES = [(e, k) for e in ENVS for k in ("best-constant", "learned")] + [("ipf_env/ComanPush-v0", "learned")]
 PUSH = {"time": 2.0, "duration": 0.1, "force": [120.0, 60.0, 0.0]}
 
 
-def observations(env_id: str) -> np.ndarray:
+def make_env(env_id: str, kind: str):
+    """The env the controller runs in (with the kwargs it was trained with)."""
+    return gym.make(env_id, **controller_env_kwargs(kind, env_id))
+
+
+def observations(env_id: str, kind: str) -> np.ndarray:
     """Observations of a pushed hand-tuned episode: at rest, before, during and after the push."""
-    env = gym.make(env_id)
+    env = make_env(env_id, kind)
     obs, _ = env.reset(seed=0, options={"pushes": [PUSH]})
     out = [obs]
     for k in range(1, 60):
@@ -51,18 +58,16 @@ def policy_mean(ctl: PolicyController, obs: np.ndarray) -> np.ndarray:
 
 
 def record() -> dict:
-    out = {}
-    for env_id in ENVS:
-        obs = observations(env_id)
-        n = gym.make(env_id).action_space.shape[0]
-        entry = {"observations": obs.tolist()}
-        for kind in ("best-constant", "learned"):
-            ctl = load_controller(kind, n, env_id)
-            entry[kind] = {"action": [np.asarray(ctl.act(o), float).tolist() for o in obs]}
-            if isinstance(ctl, PolicyController):
-                entry[kind]["policy_mean"] = policy_mean(ctl, obs).tolist()
-                entry[kind]["offset"] = None if ctl.offset is None else ctl.offset.tolist()
-        out[env_id] = entry
+    out: dict = {}
+    for env_id, kind in CASES:
+        obs = observations(env_id, kind)
+        n = make_env(env_id, kind).action_space.shape[0]
+        ctl = load_controller(kind, n, env_id)
+        entry = {"observations": obs.tolist(), "action": [np.asarray(ctl.act(o), float).tolist() for o in obs]}
+        if isinstance(ctl, PolicyController):
+            entry["policy_mean"] = policy_mean(ctl, obs).tolist()
+            entry["offset"] = None if ctl.offset is None else ctl.offset.tolist()
+        out.setdefault(env_id, {})[kind] = entry
     return out
 
 
@@ -71,18 +76,17 @@ def pinned() -> dict:
     return json.loads(DATA.read_text())
 
 
-@pytest.mark.parametrize("env_id", ENVS)
-@pytest.mark.parametrize("kind", ["best-constant", "learned"])
+@pytest.mark.parametrize(("env_id", "kind"), CASES)
 def test_shipped_controller_reproduces_its_pinned_actions(pinned, env_id, kind):
-    entry = pinned[env_id]
+    entry = pinned[env_id][kind]
     obs = np.array(entry["observations"], np.float32)
-    n = gym.make(env_id).action_space.shape[0]
+    n = make_env(env_id, kind).action_space.shape[0]
     ctl = load_controller(kind, n, env_id)
     got = np.array([ctl.act(o) for o in obs], float)
-    np.testing.assert_allclose(got, entry[kind]["action"], atol=1e-6)
+    np.testing.assert_allclose(got, entry["action"], atol=1e-6)
     if kind == "learned":
-        np.testing.assert_allclose(policy_mean(ctl, obs), entry[kind]["policy_mean"], atol=1e-5)
-        mean = np.array(entry[kind]["policy_mean"])
+        np.testing.assert_allclose(policy_mean(ctl, obs), entry["policy_mean"], atol=1e-5)
+        mean = np.array(entry["policy_mean"])
         assert np.ptp(mean, axis=0).max() > 1e-3  # the pinned observations do move the policy
 
 
