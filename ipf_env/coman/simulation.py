@@ -72,7 +72,6 @@ class ComanSimulation:
         self.ix: ComanIndex = index_model(self.model)
         self._side_geoms = {s: frozenset(int(g) for g in self.ix.foot_geoms[s]) for s in ("L", "R")}
         self._foot_geom_set = self._side_geoms["L"] | self._side_geoms["R"]
-        self._geom_masks: dict[frozenset[int], np.ndarray] = {}
         self._ceiling = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_GEOM, "ceiling")  # -1: no ceiling
         self._ceiling_geoms = frozenset((self._ceiling,)) if self._ceiling >= 0 else frozenset()
         key = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_KEY, "home")
@@ -253,10 +252,7 @@ class ComanSimulation:
 
     def _touches(self, geoms: frozenset[int]) -> bool:
         """Whether any contact involves one of ``geoms``."""
-        mask = self._geom_masks.get(geoms)
-        if mask is None:
-            mask = self._geom_masks[geoms] = np.isin(np.arange(self.model.ngeom), list(geoms))
-        return bool(mask[self.data.contact.geom].any())
+        return any(a in geoms or b in geoms for a, b in self.data.contact.geom.tolist())
 
     def measured_cop(self) -> np.ndarray:
         """CoP of the foot-ground contact forces (xy), or the support if no contact."""

@@ -114,9 +114,10 @@ class QPTracker:
         self.period_ticks = ticks(tc.wbc.period or sim.h, sim.h, "tracking.wbc.period")
         # which foot each geom belongs to, as bits (L 1, R 2): a change of the feet on the ground
         # (touchdown, lift-off) triggers a solve before the period is over
-        self._geom_bits = np.zeros(m.ngeom, dtype=np.int64)
+        bits = np.zeros(m.ngeom, dtype=np.int64)
         for bit, side in ((1, "L"), (2, "R")):
-            self._geom_bits[sim.ix.foot_geoms[side]] = bit
+            bits[sim.ix.foot_geoms[side]] = bit
+        self._geom_bits = bits.tolist()  # a list: a per-tick loop over the few contacts beats NumPy here
         self._feet_down = -1
         self._coef = np.zeros((3, m.nu))  # ctrl(t) = c0 + c1 t + c2 t^2 after a solve
         self._tau = np.zeros(m.nu)
@@ -136,7 +137,9 @@ class QPTracker:
 
     def before_step(self) -> None:
         sim = self.sim
-        feet_down = int(np.bitwise_or.reduce(self._geom_bits[sim.data.contact.geom], axis=None)) if sim.data.ncon else 0
+        feet_down, bits = 0, self._geom_bits
+        for a, b in sim.data.contact.geom.tolist():
+            feet_down |= bits[a] | bits[b]
         if sim.tick - self._solved_at >= self.period_ticks or feet_down != self._feet_down:
             self._feet_down = feet_down
             self.solve()
