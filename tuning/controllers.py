@@ -131,7 +131,12 @@ def controller_env_kwargs(spec: str, env_id: str) -> dict:
         trained = (yaml.safe_load(path.with_name("config.yaml").read_text()) or {}).get("env_kwargs", {})
     elif path.suffix == ".json" and path.exists():
         trained = json.loads(path.read_text()).get("env_kwargs", {})
-    return {**{k: v for k, v in trained.items() if k in CONTROLLER_ENV_KWARGS}, **extra}
+    # what the registered env already sets (its kwargs, then the kwarg defaults) is not repeated
+    from ipf_env.envs.push_recovery import PushEnvConfig
+
+    spec_kwargs = gym.spec(env_id).kwargs if env_id in gym.registry else {}
+    default = {k: spec_kwargs.get(k, PushEnvConfig.model_fields[k].default) for k in CONTROLLER_ENV_KWARGS}
+    return {**{k: v for k, v in trained.items() if k in CONTROLLER_ENV_KWARGS and v != default[k]}, **extra}
 
 
 def load_controller(spec: str, action_dim: int, env_id: str = "ipf_env/IPFPush-v0") -> Controller:
