@@ -5,6 +5,7 @@ from __future__ import annotations
 import csv
 import json
 import math
+import textwrap
 from pathlib import Path
 
 import matplotlib
@@ -74,29 +75,37 @@ def plot_success_vs_force(summaries: list[dict], path: Path) -> None:
         r = [v["success_rate"] for v in s["success_rate"]["per_force"].values()]
         lo = [v["ci95"][0] for v in s["success_rate"]["per_force"].values()]
         hi = [v["ci95"][1] for v in s["success_rate"]["per_force"].values()]
-        ax.plot(F, r, marker="o", ms=3, label=s.get("label", s["controller"]))
+        ax.plot(F, r, marker="o", ms=3, label=_label(s, 45))
         ax.fill_between(F, lo, hi, alpha=0.15)
     ax.set_xlabel("push force [N] (0.1 s, all directions and onsets)")
     ax.set_ylabel("success rate")
     ax.set_ylim(-0.02, 1.02)
     ax.grid(alpha=0.3)
-    ax.legend()
+    ax.legend(fontsize=7)
     fig.tight_layout()
     fig.savefig(path, dpi=120)
     plt.close(fig)
 
 
+def _label(s: dict, width: int = 60) -> str:
+    """A run's legend label, wrapped (labels carry the env kwargs when the runs differ in them)."""
+    return textwrap.fill(s.get("label", s["controller"]), width, subsequent_indent="  ")
+
+
 def plot_polar(summaries: list[dict], path: Path) -> None:
-    fig = plt.figure(figsize=(5.5, 5.5))
+    labels = [_label(s) for s in summaries]
+    legend_in = 0.2 * sum(lab.count("\n") + 1 for lab in labels) + 0.1  # legend height, inches
+    height = 5.5 + legend_in
+    fig = plt.figure(figsize=(6.0, height))
     ax = fig.add_subplot(projection="polar")
-    for s in summaries:
+    for s, lab in zip(summaries, labels):
         per = s["max_recoverable_force_N"]["per_direction"]
         ang = np.radians([float(k) for k in per])
         val = np.array([v["mean"] for v in per.values()])
-        ax.plot(np.append(ang, ang[0]), np.append(val, val[0]), marker="o", ms=3, label=s.get("label", s["controller"]))
-    ax.set_title("max recoverable force [N] by push direction (0 deg = forward)", fontsize=9)
-    ax.legend(loc="lower left", bbox_to_anchor=(-0.1, -0.12), fontsize=8)
-    fig.tight_layout()
+        ax.plot(np.append(ang, ang[0]), np.append(val, val[0]), marker="o", ms=3, label=lab)
+    fig.suptitle("max recoverable force [N] by push direction (0 deg = forward)", fontsize=9)
+    fig.legend(loc="lower center", fontsize=8, frameon=False)
+    fig.tight_layout(rect=(0.0, legend_in / height, 1.0, 0.97))
     fig.savefig(path, dpi=120)
     plt.close(fig)
 
