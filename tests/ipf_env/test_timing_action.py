@@ -72,3 +72,20 @@ def test_positive_timing_action_suppresses_the_shortening():
     assert len(d_adj) == len(d_fixed) and not info["fallen"]
     # the fixed-timing motion, up to the rounding of the remaining time (ticks here, t mod T there)
     np.testing.assert_allclose(adj[:, :3], fixed[:, :3], atol=1e-3)
+
+
+@pytest.mark.parametrize("env_id", ["ipf_env/IPFPush-v0", "ipf_env/ComanPush-v0"])
+def test_checkers_pass_with_the_timing_action(env_id):
+    """Gymnasium's and Stable-Baselines3's env checkers pass without a warning (determinism of a
+    seed included), with the extra action and observation entries."""
+    import warnings
+
+    from gymnasium.utils.env_checker import check_env as gym_check
+    from stable_baselines3.common.env_checker import check_env as sb3_check
+
+    env = gym.make(env_id, **TIMING, adjust_timing=True)
+    assert env.action_space.shape == (6,) and env.unwrapped.config.action_names[-1] == "timing"
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        gym_check(env.unwrapped, skip_render_check=True)
+        sb3_check(env.unwrapped, warn=True)
