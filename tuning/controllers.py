@@ -132,7 +132,7 @@ def controller_env_kwargs(spec: str, env_id: str) -> dict:
     elif path.suffix == ".json" and path.exists():
         trained = json.loads(path.read_text()).get("env_kwargs", {})
     # what the registered env already sets (its kwargs, then the kwarg defaults) is not repeated
-    from ipf_env.envs.push_recovery import PushEnvConfig
+    from ipf_env.envs.config import PushEnvConfig
 
     spec_kwargs = gym.spec(env_id).kwargs if env_id in gym.registry else {}
     default = {k: spec_kwargs.get(k, PushEnvConfig.model_fields[k].default) for k in CONTROLLER_ENV_KWARGS}
