@@ -125,7 +125,7 @@ def controller_env_kwargs(spec: str, env_id: str) -> dict:
     import yaml
 
     name, extra = split_spec(spec)
-    path = shipped(env_id, name) if name in ("best-constant", "learned") else Path(name)
+    path = _path_of(name, env_id)
     trained: dict = {}
     if path.suffix == ".zip" and path.with_name("config.yaml").exists():
         trained = (yaml.safe_load(path.with_name("config.yaml").read_text()) or {}).get("env_kwargs", {})
@@ -139,6 +139,22 @@ def controller_env_kwargs(spec: str, env_id: str) -> dict:
     return {**{k: v for k, v in trained.items() if k in CONTROLLER_ENV_KWARGS and v != default[k]}, **extra}
 
 
+def merge_controller_kwargs(kwargs: dict, spec: str, env_id: str) -> dict:
+    """``kwargs`` with the env kwargs the controller needs (:func:`controller_env_kwargs`) added; a
+    different value given for one of them is an error."""
+    need = controller_env_kwargs(spec, env_id)
+    clash = {k: (kwargs[k], v) for k, v in need.items() if k in kwargs and kwargs[k] != v}
+    if clash:
+        raise ConfigError(f"controller {spec!r} needs env kwargs {need}; --env-kwargs sets "
+                          + ", ".join(f"{k} = {a!r} (needs {b!r})" for k, (a, b) in clash.items()))
+    return {**kwargs, **need}
+
+
+def _path_of(name: str, env_id: str) -> Path:
+    """The file of a controller: the shipped one for ``best-constant`` / ``learned``, else ``name``."""
+    return shipped(env_id, name) if name in ("best-constant", "learned") else Path(name)
+
+
 def load_controller(spec: str, action_dim: int, env_id: str = "ipf_env/IPFPush-v0") -> Controller:
     """``hand-tuned``, ``best-constant`` or ``learned`` (shipped for ``env_id``), a constant .json or a
     policy .zip; an ``@KEY=VALUE`` suffix (env kwargs, :func:`split_spec`) is not part of the controller."""
@@ -146,7 +162,7 @@ def load_controller(spec: str, action_dim: int, env_id: str = "ipf_env/IPFPush-v
     if spec == "hand-tuned":
         return ConstantController(np.zeros(action_dim, np.float32), "hand-tuned")
     named = spec in ("best-constant", "learned")
-    path = shipped(env_id, spec) if named else Path(spec)
+    path = _path_of(spec, env_id)
     if named and not path.exists():
         raise ConfigError(f"--controller {spec}: nothing shipped for {env_id} at {path}")
     if path.suffix == ".json":

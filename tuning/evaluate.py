@@ -26,7 +26,7 @@ import gymnasium as gym
 from nmpc.exceptions import ConfigError
 
 from .cells import CellStore
-from .controllers import controller_env_kwargs
+from .controllers import merge_controller_kwargs
 from .executor import add_executor_arguments, make_executor
 from .report import plot_polar, plot_success_vs_force, save_summary, summarize, write_csv
 from .sweep import SweepSpec, parse_forces, sweep_cells
@@ -61,15 +61,9 @@ def spec_from_args(args) -> SweepSpec:
 
 
 def with_controller_kwargs(spec: SweepSpec, controller: str) -> SweepSpec:
-    """The sweep with the env kwargs the controller needs (:func:`controller_env_kwargs`) added;
-    a different value given for one of them is an error."""
-    have = dict(spec.env_kwargs)
-    need = controller_env_kwargs(controller, spec.env_id)
-    clash = {k: (have[k], v) for k, v in need.items() if k in have and have[k] != v}
-    if clash:
-        raise ConfigError(f"controller {controller!r} needs env kwargs {need}; --env-kwargs sets "
-                          + ", ".join(f"{k} = {a!r} (needs {b!r})" for k, (a, b) in clash.items()))
-    return dataclasses.replace(spec, env_kwargs=tuple(sorted({**have, **need}.items())))
+    """The sweep with the env kwargs the controller needs added (:func:`merge_controller_kwargs`)."""
+    kwargs = merge_controller_kwargs(dict(spec.env_kwargs), controller, spec.env_id)
+    return dataclasses.replace(spec, env_kwargs=tuple(sorted(kwargs.items())))
 
 
 def evaluate(controller: str, spec: SweepSpec, out: Path, workers: int = 2, progress: bool = True,

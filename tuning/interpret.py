@@ -27,7 +27,7 @@ import numpy as np  # noqa: E402
 
 import ipf_env  # noqa: F401,E402
 
-from .controllers import controller_env_kwargs, load_controller  # noqa: E402
+from .controllers import load_controller, merge_controller_kwargs  # noqa: E402
 
 
 def trace(env, controller, push: dict, seed: int = 0) -> dict:
@@ -62,7 +62,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--directions", type=float, nargs="+", default=[0.0, 90.0, 180.0])
     parser.add_argument("--out", required=True)
     args = parser.parse_args(argv)
-    env = gym.make(args.env, **{**json.loads(args.env_kwargs), **controller_env_kwargs(args.controller, args.env)})
+    env = gym.make(args.env, **merge_controller_kwargs(json.loads(args.env_kwargs), args.controller, args.env))
     controller = load_controller(args.controller, env.action_space.shape[0], args.env)
     groups = env.unwrapped.config.group_names
     timing_action = env.unwrapped.config.adjust_timing

@@ -94,8 +94,7 @@ class ComanSimulation:
             if cfg.timing.adaptive and cfg.timing.min_duration < self.tracking.min_step_duration:
                 # the robot's swing needs this long: adaptive timing shortens steps no further
                 low = self.tracking.min_step_duration
-                cfg = cfg.model_copy(update={"timing": cfg.timing.model_copy(
-                    update={"min_duration": low, "max_duration": max(cfg.timing.max_duration, low)})})
+                cfg = cfg.with_timing(min_duration=low, max_duration=max(cfg.timing.max_duration, low))
             controller = NMPC(cfg, self.gait, scenario.replan_period)
         self.controller = controller
         self.omega = controller.config.model.omega
