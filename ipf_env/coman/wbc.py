@@ -33,31 +33,20 @@ QP keeps the previous torques and is counted (``wbc_failures`` in the summary).
 
 from __future__ import annotations
 
-import math
-from typing import Literal
+from typing import Literal, NamedTuple
 
 import mujoco
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
-from ipf_env.coman.ik import roll_pitch
 from ipf_env.coman.qp_pieces import (
-    WholeBodyProblem,
-    actuator_torques,
-    centroidal_force,
+    assemble,
     centroidal_force_task,
-    cop_task,
-    floating_base_dynamics,
     friction_pyramids,
-    joint_range_limits,
-    level_task,
-    no_contact_motion,
     normal_force_bounds,
-    orientation_task,
-    point_task,
-    posture_task,
-    torque_limits,
+    parameters,
 )
+from ipf_env.coman.qp_problem import WholeBodyProblem
 from nmpc.exceptions import ConfigError
 
 
@@ -104,6 +93,16 @@ class WBCConfig(BaseModel):
                               "touch the ground now (double support, early or late touchdowns, flight)")
 
 
+class _Layout(NamedTuple):
+    """What a set of contact feet fixes besides its problem: the feet's geoms (stance first), the
+    first rows of the floating-base, contact and torque-limit blocks, the torque map's buffers."""
+
+    geoms: np.ndarray
+    rows_at: np.ndarray
+    T: np.ndarray
+    t: np.ndarray
+
+
 class WholeBodyQP:
     """The QP above for one MuJoCo model; :meth:`torques` evaluates it on the current state."""
 
@@ -114,8 +113,8 @@ class WholeBodyQP:
         nv = model.nv
         self.nv = nv
         jnt = model.actuator_trnid[:, 0]
-        self.act_dof = np.array([model.jnt_dofadr[j] for j in jnt])
-        self.act_qpos = np.array([model.jnt_qposadr[j] for j in jnt])
+        self.act_dof = np.array([model.jnt_dofadr[j] for j in jnt], dtype=np.int64)
+        self.act_qpos = np.array([model.jnt_qposadr[j] for j in jnt], dtype=np.int64)
         self.tau_lim = model.actuator_forcerange.copy()
         jnt_ids = model.actuator_trnid[:, 0]
         self._q_range = model.jnt_range[jnt_ids].copy()
@@ -142,18 +141,25 @@ class WholeBodyQP:
             # the four bottom corners of the sole box about the centre of its bottom face, geom frame
             self._corners = np.array([[sx * hx, sy * hy, 0.0] for sx in (1, -1) for sy in (1, -1)])
             self._half_height = hz
-            self._skew = np.zeros((4, 3, 3))
         else:
             raise ConfigError("tracking.controller = 'wbc' needs one sphere (point feet) or one box (finite feet) "
                               f"collision geom per foot (scene has spheres {[len(v) for v in spheres.values()]}, "
                               f"boxes {[len(v) for v in boxes.values()]})")
         self._M = np.zeros((nv, nv))
-        self._jp, self._jr = np.zeros((3, nv)), np.zeros((3, nv))
-        self._jpd, self._jrd = np.zeros((3, nv)), np.zeros((3, nv))
-        self._J6 = np.zeros((6, nv))
         self._rows = np.zeros((15, nv))  # task Jacobians: torso, pelvis, feet level, swing ankle
         self._rows_dot = np.zeros((15, nv))
         self._problems: dict[tuple, WholeBodyProblem] = {}  # per set of contact feet
+        self._layouts: dict[tuple, _Layout] = {}
+        self._Jf, self._dJf = np.zeros((12, nv)), np.zeros((12, nv))  # per contact foot: 6 rows
+        self._origins = np.zeros((2, 3))
+        self._zero3 = np.zeros(3)
+        # the bodies whose rotation the tasks use, per swing side: torso, pelvis, swing foot, stance foot
+        self._bodies = {sw: np.array([index.torso_body, index.root_body, self.foot_body[sw],
+                                      self.foot_body["R" if sw == "L" else "L"]], dtype=np.int64)
+                        for sw in ("L", "R")}
+        self._prm = parameters(config, self.mass, self.gravity)
+        if self.point_feet:
+            self._corners = np.zeros((4, 3))
         self._swing_side: str | None = None
         self._swing_prev = np.zeros(3)
         self._swing_vel = np.zeros(3)
@@ -190,12 +196,6 @@ class WholeBodyQP:
         R = d.geom_xmat[g].reshape(3, 3)
         return d.geom_xpos[g] - self._half_height * R[:, 2] + self._corners @ R.T
 
-    @staticmethod
-    def _rpy(d, body) -> np.ndarray:
-        """World roll, pitch, yaw (ZYX) of ``body``."""
-        R = d.xmat[body].reshape(3, 3)
-        return np.array([*roll_pitch(R), math.atan2(R[1, 0], R[0, 0])])
-
     def _problem(self, feet: tuple[str, ...], stance: str) -> WholeBodyProblem:
         """The preallocated QP for a set of contact feet (built once per set: its friction rows are
         constant)."""
@@ -216,46 +216,10 @@ class WholeBodyQP:
                 qp.fix_task("centroidal_force", centroidal_force_task(k, 1.0, np.zeros(3), 0.0)[0], self.c.w_force,
                             on="force")
             self._problems[key] = qp
+            foot_geoms = np.array([(self.sphere if self.point_feet else self.box)[s] for s in feet], dtype=np.int64)
+            rows_at = np.array([qp.row_start(b) for b in ("floating_base", "contacts", "torque_limits")], dtype=np.int64)
+            self._layouts[key] = _Layout(foot_geoms, rows_at, np.zeros((self.m.nu, qp.n)), np.zeros(self.m.nu))
         return qp
-
-    def _contacts(self, d, feet: list[str]):
-        """Per contact foot, the motion it must not have (rows, Jdot qdot), and the translational
-        Jacobian of each force point with the points: ``Jm, dJm, Jc, points``."""
-        m, qd = self.m, d.qvel
-        Jm, dJm, Jc, points = [], [], [], []
-        for side in feet:
-            body = self.foot_body[side]
-            if self.point_feet:
-                p = self.contact_point(d, side)
-                mujoco.mj_jac(m, d, self._jp, None, p, body)
-                mujoco.mj_jacDot(m, d, self._jpd, None, p, body)
-                Jm.append(self._jp.copy())
-                dJm.append(self._jpd @ qd)
-                Jc.append(Jm[-1])
-                points.append(p[None, :])
-                continue
-            g = self.box[side]
-            R = d.geom_xmat[g].reshape(3, 3)
-            r = self._corners @ R.T  # corners about the sole's centre, in the world
-            centre = d.geom_xpos[g] - self._half_height * R[:, 2]
-            corners = centre + r
-            J6 = self._J6
-            mujoco.mj_jac(m, d, J6[:3], J6[3:], centre, body)
-            mujoco.mj_jacDot(m, d, self._jpd, self._jrd, centre, body)
-            Jm.append(J6.copy())
-            dJm.append(np.concatenate([self._jpd @ qd, self._jrd @ qd]))
-            # a point of the rigid foot moves at v_c + w x (p - c): J_p = J_c - [p - c]x J_w
-            S = self._skew
-            S[:, 0, 1], S[:, 0, 2], S[:, 1, 2] = -r[:, 2], r[:, 1], -r[:, 0]
-            S[:, 1, 0], S[:, 2, 0], S[:, 2, 1] = r[:, 2], -r[:, 1], r[:, 0]
-            Jc.append((J6[:3] - S @ J6[3:]).reshape(-1, self.nv))
-            points.append(corners)
-        nv = self.nv
-        if not points:
-            return np.zeros((0, nv)), np.zeros(0), np.zeros((0, nv)), np.zeros((0, 3))
-        if len(feet) == 1:
-            return Jm[0], dJm[0], Jc[0], points[0]
-        return np.vstack(Jm), np.concatenate(dJm), np.vstack(Jc), np.vstack(points)
 
     def torques(self, d, stance: str, swing: str, ref_pos, ref_vel, ref_acc, swing_target, dt: float,
                 q_posture, touching: tuple[str, ...] | None = None, cop=None) -> np.ndarray | None:
@@ -265,39 +229,40 @@ class WholeBodyQP:
         ``mj_step1`` or ``mj_forward``); ``touching``: the feet in contact now (used with
         ``contacts: measured``); ``cop``: the plan's CoP in the world (3,), the target of the box
         feet's CoP task (ignored for point feet). The joint accelerations of the solution (all
-        ``nv``) are left in :attr:`last_qdd`."""
+        ``nv``) are left in :attr:`last_qdd`.
 
-        m, c, ix, nv = self.m, self.c, self.ix, self.nv
+        Here the MuJoCo quantities go into preallocated buffers; the compiled
+        :func:`~ipf_env.coman.qp_pieces.assemble` writes the problem from them, DAQP solves it."""
+        m, c, ix = self.m, self.c, self.ix
         if c.contacts == "measured" and touching is not None:
             feet = tuple(s for s in (stance, swing) if s in touching)
         else:
             feet = (stance,)
-        qd = d.qvel
-        Jm, dJm, Jc, points = self._contacts(d, feet)
-        k = len(points)
-        mujoco.mj_fullM(m, d, self._M)
-        # M qdd + qfrc_bias = qfrc_actuator + qfrc_passive + J_c^T f (joint damping is passive)
-        M, h = self._M, d.qfrc_bias - d.qfrc_passive
-        ad = self.act_dof
         qp = self._problem(feet, stance)
-        qp.begin()
-
-        # ---- tasks, in this order ----------------------------------------------------------
-        # centroidal force from the planned CoM acceleration (m cdd = f + m g)
+        mujoco.mj_fullM(m, d, self._M)
         mujoco.mj_subtreeVel(m, d)
-        com, com_vel = d.subtree_com[ix.root_body], d.subtree_linvel[ix.root_body]
-        cdd = ref_acc[:3] + c.kp_com * (ref_pos[:3] - com) + c.kd_com * (ref_vel[:3] - com_vel)
-        if k:
-            qp.add_task_target("centroidal_force", centroidal_force(self.mass, cdd, self.gravity))
-        if k and cop is not None and not self.point_feet and c.w_cop > 0.0:
-            qp.add_task("cop", *cop_task(points, cop), c.w_cop, on="force")
-        # the qdd tasks' Jacobians go into preallocated rows: torso 0:3, pelvis 3:6, swing foot level
-        # 6:9, swing ankle 9:12, stance foot level 12:15 (point feet, which can rotate on the ground)
+        # per contact foot, the Jacobian and its derivative at the contact origin (a point foot's
+        # sphere bottom, a box foot's sole centre): rows 6 i .. 6 i + 5 (translation, rotation)
+        Jf, dJf, origins = self._Jf, self._dJf, self._origins
+        for i, side in enumerate(feet):
+            o = origins[i]
+            if self.point_feet:
+                g = self.sphere[side]
+                o[:] = d.geom_xpos[g]
+                o[2] -= self.radius[side]
+                mujoco.mj_jac(m, d, Jf[6 * i:6 * i + 3], None, o, self.foot_body[side])
+                mujoco.mj_jacDot(m, d, dJf[6 * i:6 * i + 3], None, o, self.foot_body[side])
+            else:
+                g = self.box[side]
+                np.subtract(d.geom_xpos[g], self._half_height * d.geom_xmat[g, 2::3], out=o)
+                mujoco.mj_jac(m, d, Jf[6 * i:6 * i + 3], Jf[6 * i + 3:6 * i + 6], o, self.foot_body[side])
+                mujoco.mj_jacDot(m, d, dJf[6 * i:6 * i + 3], dJf[6 * i + 3:6 * i + 6], o, self.foot_body[side])
+        # the qdd tasks' Jacobians: torso 0:3, pelvis 3:6, swing foot level 6:9, swing ankle 9:12,
+        # stance foot level 12:15 (point feet, which can rotate on the ground)
         torso, root = ix.torso_body, ix.root_body
-        rows, rows_dot = self._rows, self._rows_dot
+        fb = self.foot_body
         self._jac_into(d, slice(0, 3), d.xpos[torso], torso, True)
         self._jac_into(d, slice(3, 6), d.xpos[root], root, True)
-        fb = self.foot_body
         self._jac_into(d, slice(6, 9), d.xpos[fb[swing]], fb[swing], True)
         ankle = d.site_xpos[ix.ankle_site[swing]]
         self._jac_into(d, slice(9, 12), ankle, fb[swing], False)
@@ -305,53 +270,32 @@ class WholeBodyQP:
         if self.point_feet or stance not in feet:  # a box foot on the ground cannot rotate: the contact rows hold it
             self._jac_into(d, slice(12, 15), d.xpos[fb[stance]], fb[stance], True)
             n_rows = 15
-        J, dJ_qd = rows[:n_rows], rows_dot[:n_rows] @ qd
-        b = np.empty(n_rows)
-        w = np.empty(n_rows)
-        # torso world roll / pitch = the plan's flywheel angles, yaw held
-        b[0:3] = orientation_task(J[0:3], dJ_qd[0:3], qd, self._rpy(d, torso), np.array([ref_pos[3], ref_pos[4], 0.0]),
-                                  np.array([ref_vel[3], ref_vel[4], 0.0]), np.array([ref_acc[3], ref_acc[4], 0.0]),
-                                  c.kp_torso, c.kd_torso)[1]
-        w[0:3] = c.w_torso
-        # pelvis and feet level
-        b[3:6] = level_task(J[3:6], dJ_qd[3:6], qd, self._rpy(d, root), c.kp_level, c.kd_level)[1]
-        w[3:6] = c.w_pelvis
-        b[6:9] = level_task(J[6:9], dJ_qd[6:9], qd, self._rpy(d, fb[swing]), c.kp_level, c.kd_level)[1]
-        w[6:9] = c.w_feet_level
-        if n_rows == 15:
-            b[12:15] = level_task(J[12:15], dJ_qd[12:15], qd, self._rpy(d, fb[stance]), c.kp_level, c.kd_level)[1]
-            w[12:15] = c.w_feet_level
         # swing ankle on its trajectory; its target moves once per IK period ``dt``: the velocity
         # reference is that move over dt, held until the next one (reset when the swing side changes)
-        target = swing_target
+        target = np.asarray(swing_target, dtype=float)
         if self._swing_side != swing:
             self._swing_side, self._swing_prev, self._swing_vel = swing, target.copy(), np.zeros(3)
         elif not np.array_equal(target, self._swing_prev):
             self._swing_vel = (target - self._swing_prev) / dt
             self._swing_prev = target.copy()
-        b[9:12] = point_task(J[9:12], dJ_qd[9:12], qd, ankle, target, self._swing_vel, c.kp_swing, c.kd_swing)[1]
-        w[9:12] = 0.0 if swing in feet else c.w_swing
-        qp.add_task("motion", J, b, w)
-        # weak posture reference: the whole-body IK solution; the arms firmly at home (they swing up
-        # into a low ceiling otherwise, and a point-foot robot needs them free in the QP)
-        b_post = posture_task(d.qpos[self.act_qpos], qd[ad], q_posture[self.act_qpos], c.kp_posture, c.kd_posture)
-        qp.add_joint_task("posture", ad, b_post, self._posture_weight)
-
-        # ---- constraints --------------------------------------------------------------------
-        qp.set_rows("floating_base", *floating_base_dynamics(M, h, Jc))
-        if k:
-            qp.set_rows("contacts", *no_contact_motion(Jm, dJm, 3 * k))
-        Ta, ta = actuator_torques(M, h, Jc, ad)
-        qp.set_rows("torque_limits", *torque_limits(Ta, ta, self.tau_lim))
-        if c.joint_limit_horizon > 0.0:
-            qp.set_bounds("joint_ranges", ad, *joint_range_limits(d.qpos[self.act_qpos], qd[ad], self._q_range,
-                                                                  self._q_limited, c.joint_limit_horizon))
+        use_cop = cop is not None
+        layout = self._layouts[(feet, stance)]
+        assemble(qp.P, qp.q, qp.A, qp.lower, qp.upper, layout.T, layout.t, qp.P0, qp.lower0, qp.upper0,
+                 layout.rows_at, self._M, d.qfrc_bias, d.qfrc_passive, d.qpos, d.qvel,
+                 Jf, dJf, origins, d.geom_xmat, layout.geoms, self.point_feet, self._corners,
+                 self._rows, self._rows_dot, n_rows, d.xmat, self._bodies[swing], ankle,
+                 d.subtree_com[root], d.subtree_linvel[root],
+                 np.asarray(ref_pos, dtype=float), np.asarray(ref_vel, dtype=float), np.asarray(ref_acc, dtype=float),
+                 target, self._swing_vel, np.asarray(cop, dtype=float) if use_cop else self._zero3, use_cop,
+                 swing in feet, np.asarray(q_posture, dtype=float), self.act_qpos, self.act_dof,
+                 self._posture_weight, self._q_range, self._q_limited, self.tau_lim, self._prm)
         x = qp.solve(c.solver)
         if x is None:
             self.failures += 1
             return None
-        self.last_qdd = x[:nv]
+        self.last_qdd = x[:self.nv]
         # the stance foot's force (its points come first when it is in contact)
         n_st = (1 if self.point_feet else 4) if feet and feet[0] == stance else 0
+        nv = self.nv
         self.last_force = x[nv:nv + 3 * n_st].reshape(-1, 3).sum(axis=0)
-        return Ta @ x + ta
+        return layout.T @ x + layout.t

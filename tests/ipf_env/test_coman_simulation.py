@@ -311,18 +311,18 @@ def test_a_failed_whole_body_qp_keeps_the_torques_and_is_counted():
     """A QP the solver cannot solve (here: every solve of one 10 ms period fails, the way an infeasible
     contact set would) is counted, the actuators keep the previous torques with the feedback holding the
     current motion, nothing raises, and the next solve takes over again."""
-    import ipf_env.coman.qp_pieces as qp_pieces
+    import ipf_env.coman.qp_problem as qp_problem
 
     sim = ComanSimulation(short(1.0), record=False)
     tracker = sim.tracking_controller
     sim.control_step()
     before = tracker._tau.copy()
-    solve = qp_pieces.daqp.solve
-    qp_pieces.daqp.solve = lambda *a, **k: (np.full(a[0].shape[0], np.nan), 0.0, -1, {})
+    solve = qp_problem.daqp.solve
+    qp_problem.daqp.solve = lambda *a, **k: (np.full(a[0].shape[0], np.nan), 0.0, -1, {})
     try:
         tracker.solve()
     finally:
-        qp_pieces.daqp.solve = solve
+        qp_problem.daqp.solve = solve
     assert sim.wbc.failures == 1
     np.testing.assert_array_equal(tracker._tau, before)
     assert np.all(tracker._coef[2] == 0.0)  # no predicted acceleration: the feedback holds the motion

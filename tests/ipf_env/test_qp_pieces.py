@@ -6,7 +6,6 @@ import numpy as np
 import pytest
 
 from ipf_env.coman.qp_pieces import (
-    WholeBodyProblem,
     actuator_torques,
     centroidal_force_task,
     cop_task,
@@ -18,6 +17,7 @@ from ipf_env.coman.qp_pieces import (
     orientation_task,
     torque_limits,
 )
+from ipf_env.coman.qp_problem import WholeBodyProblem
 
 
 def random_dynamics(rng, nv=8, k=2):
@@ -155,3 +155,47 @@ def test_weighted_rows_and_joint_tasks_add_to_the_normal_equations(rng):
     q = -(A.T @ (w * b)) - S.T @ (np.array([0.7, 0.1]) * np.array([0.3, -0.2]))
     np.testing.assert_allclose(qp.P, P, atol=1e-12)
     np.testing.assert_allclose(qp.q, q, atol=1e-12)
+
+
+def test_rpy_inverts_a_zyx_rotation(rng):
+    """Roll, pitch, yaw of R = Rz(yaw) Ry(pitch) Rx(roll), built here from the three angles."""
+    from ipf_env.coman.qp_pieces import rpy
+
+    for _ in range(20):
+        roll, pitch, yaw = rng.uniform(-1.2, 1.2, size=3)
+        cr, sr, cp, sp, cy, sy = np.cos(roll), np.sin(roll), np.cos(pitch), np.sin(pitch), np.cos(yaw), np.sin(yaw)
+        Rx = np.array([[1, 0, 0], [0, cr, -sr], [0, sr, cr]])
+        Ry = np.array([[cp, 0, sp], [0, 1, 0], [-sp, 0, cp]])
+        Rz = np.array([[cy, -sy, 0], [sy, cy, 0], [0, 0, 1]])
+        np.testing.assert_allclose(rpy((Rz @ Ry @ Rx).ravel()), [roll, pitch, yaw], atol=1e-12)
+
+
+def test_corner_jacobians_match_mujoco_at_each_corner(rng):
+    """The sole corners' translational Jacobians, shifted from the sole centre's 6-D Jacobian,
+    against MuJoCo's own Jacobian at each corner point (a random pose of COMAN)."""
+    import mujoco
+
+    from ipf_env.coman.model import index_model, scene_path
+    from ipf_env.coman.qp_pieces import corner_jacobians
+
+    m = mujoco.MjModel.from_xml_path(str(scene_path("flat")))
+    d = mujoco.MjData(m)
+    ix = index_model(m)
+    d.qpos[7:] += rng.uniform(-0.3, 0.3, size=m.nq - 7)
+    d.qpos[3:7] = [0.96, 0.1, -0.2, 0.15]
+    d.qpos[3:7] /= np.linalg.norm(d.qpos[3:7])
+    mujoco.mj_forward(m, d)
+    box = next(g for g in ix.foot_geoms["L"] if m.geom_type[g] == mujoco.mjtGeom.mjGEOM_BOX)
+    body = m.geom_bodyid[box]
+    hx, hy, hz = m.geom_size[box]
+    corners = np.array([[sx * hx, sy * hy, 0.0] for sx in (1, -1) for sy in (1, -1)])
+    R = d.geom_xmat[box].reshape(3, 3)
+    centre = d.geom_xpos[box] - hz * R[:, 2]
+    Jp, Jr = np.zeros((3, m.nv)), np.zeros((3, m.nv))
+    mujoco.mj_jac(m, d, Jp, Jr, centre, body)
+    Jc, points = corner_jacobians(Jp, Jr, d.geom_xmat[box].copy(), centre, corners)
+    for c in range(4):
+        np.testing.assert_allclose(points[c], centre + R @ corners[c], atol=1e-12)
+        J = np.zeros((3, m.nv))
+        mujoco.mj_jac(m, d, J, None, points[c], body)
+        np.testing.assert_allclose(Jc[3 * c:3 * c + 3], J, atol=1e-10)
