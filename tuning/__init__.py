@@ -3,4 +3,4 @@
 from .controllers import ConstantController, PolicyController, load_controller
 
 __all__ = ["ConstantController", "PolicyController", "load_controller"]
-__version__ = "0.4.0"
+__version__ = "0.5.0"
