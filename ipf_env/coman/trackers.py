@@ -120,6 +120,8 @@ class QPTracker:
         self._geom_bits = bits.tolist()  # a list: a per-tick loop over the few contacts beats NumPy here
         self._feet_down = -1
         self._coef = np.zeros((3, m.nu))  # ctrl(t) = c0 + c1 t + c2 t^2 after a solve
+        self._tick_times = (np.arange(self.period_ticks) * sim.h)[:, None]
+        self._ctrl = np.zeros((self.period_ticks, m.nu))  # ctrl of each tick until the next solve
         self._tau = np.zeros(m.nu)
         self._solved_at = 0
 
@@ -128,6 +130,7 @@ class QPTracker:
         self._feet_down = -1
         self._solved_at = 0
         self._coef[:] = 0.0
+        self._ctrl[:] = 0.0
         self._tau[:] = 0.0
         self.qp.reset()
 
@@ -144,9 +147,7 @@ class QPTracker:
             self._feet_down = feet_down
             self.solve()
             self._solved_at = sim.tick
-        t = (sim.tick - self._solved_at) * sim.h
-        c = self._coef
-        np.add(c[0], t * (c[1] + t * c[2]), out=sim.data.ctrl)
+        sim.data.ctrl[:] = self._ctrl[sim.tick - self._solved_at]
 
     def solve(self) -> None:
         """One QP on the current state (``mj_step1`` has run): the actuator commands until the next
@@ -163,7 +164,8 @@ class QPTracker:
             # when it scuffs the ground on its way
             tc = sim.tracking
             ph = sim.phase
-            touching = tuple(s for s in ("L", "R") if sim.in_contact(s)
+            down = self._feet_down  # the feet with a contact now, as bits (L 1, R 2): before_step's
+            touching = tuple(s for s, bit in (("L", 1), ("R", 2)) if down & bit
                              and (s == stance or ph < tc.hold_fraction or ph >= tc.landing_phase))
         cop = None
         if not self.qp.point_feet:  # the plan's CoP of this interval, on the support
@@ -180,9 +182,13 @@ class QPTracker:
         self._tau = np.clip(tau, lim[:, 0], lim[:, 1])
         q0, qd0 = d.qpos[aq], d.qvel[ad]
         kp, kd = self.kp, self.kd
-        self._coef[0] = self._tau + kp * q0 + kd * qd0
-        self._coef[1] = kp * qd0 + kd * qdd
-        self._coef[2] = 0.5 * kp * qdd
+        c = self._coef
+        c[0] = self._tau + kp * q0 + kd * qd0
+        c[1] = kp * qd0 + kd * qdd
+        c[2] = 0.5 * kp * qdd
+        # the commands of the ticks until the next solve, c0 + c1 t + c2 t^2
+        t = self._tick_times
+        np.add(c[0], t * (c[1] + t * c[2]), out=self._ctrl)
 
     def contact_point(self, side: str) -> np.ndarray | None:
         return self.qp.contact_point(self.sim.data, side) if self.qp.point_feet else None

@@ -39,6 +39,7 @@ import mujoco
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
+from ipf_env.coman.model import OTHER
 from ipf_env.coman.qp_pieces import (
     assemble,
     centroidal_force_task,
@@ -153,6 +154,7 @@ class WholeBodyQP:
         self._Jf, self._dJf = np.zeros((12, nv)), np.zeros((12, nv))  # per contact foot: 6 rows
         self._origins = np.zeros((2, 3))
         self._zero3 = np.zeros(3)
+        self._d = None  # the MjData the views below belong to (_bind)
         # the bodies whose rotation the tasks use, per swing side: torso, pelvis, swing foot, stance foot
         self._bodies = {sw: np.array([index.torso_body, index.root_body, self.foot_body[sw],
                                       self.foot_body["R" if sw == "L" else "L"]], dtype=np.int64)
@@ -171,16 +173,6 @@ class WholeBodyQP:
         """Forget the swing reference and the failure count (a new episode)."""
         self.failures = 0
         self._swing_side = None
-
-    def _jac_into(self, d, rows: slice, point, body, rotational: bool) -> None:
-        """Translational (or rotational) Jacobian at ``point`` of ``body`` into the task rows."""
-        J, dJ = self._rows[rows], self._rows_dot[rows]
-        if rotational:
-            mujoco.mj_jac(self.m, d, None, J, point, body)
-            mujoco.mj_jacDot(self.m, d, None, dJ, point, body)
-        else:
-            mujoco.mj_jac(self.m, d, J, None, point, body)
-            mujoco.mj_jacDot(self.m, d, dJ, None, point, body)
 
     def contact_point(self, d, side: str) -> np.ndarray:
         """Point feet: the lowest point of the sphere; box feet: the centre of the sole's bottom."""
@@ -221,6 +213,35 @@ class WholeBodyQP:
             self._layouts[key] = _Layout(foot_geoms, rows_at, np.zeros((self.m.nu, qp.n)), np.zeros(self.m.nu))
         return qp
 
+    def _bind(self, d) -> None:
+        """Views of ``d``'s arrays that a solve reads, and the MuJoCo calls it makes, built once per
+        ``MjData`` (its buffers do not move)."""
+        ix, fb = self.ix, self.foot_body
+        self._d = d
+        rows, dots = self._rows, self._rows_dot
+        # the qdd tasks' Jacobians per swing side: torso 0:3, pelvis 3:6, swing foot level 6:9,
+        # swing ankle 9:12 (translation), stance foot level 12:15 (point feet, which can rotate on
+        # the ground; a box foot on the ground is held by its contact rows)
+        self._task_jacs = {}
+        for sw in ("L", "R"):
+            st = OTHER[sw]
+            self._task_jacs[sw] = [
+                (None, rows[0:3], None, dots[0:3], d.xpos[ix.torso_body], ix.torso_body),
+                (None, rows[3:6], None, dots[3:6], d.xpos[ix.root_body], ix.root_body),
+                (None, rows[6:9], None, dots[6:9], d.xpos[fb[sw]], fb[sw]),
+                (rows[9:12], None, dots[9:12], None, d.site_xpos[ix.ankle_site[sw]], fb[sw]),
+                (None, rows[12:15], None, dots[12:15], d.xpos[fb[st]], fb[st]),
+            ]
+        self._ankle = {s: d.site_xpos[ix.ankle_site[s]] for s in ("L", "R")}
+        self._com, self._com_vel = d.subtree_com[ix.root_body], d.subtree_linvel[ix.root_body]
+        # per contact foot i, the Jacobian rows 6 i .. 6 i + 5 (translation, rotation) at its origin
+        Jf, dJf, o = self._Jf, self._dJf, self._origins
+        geom = self.sphere if self.point_feet else self.box
+        self._foot_jacs = {s: [(Jf[6 * i:6 * i + 3], None if self.point_feet else Jf[6 * i + 3:6 * i + 6],
+                                dJf[6 * i:6 * i + 3], None if self.point_feet else dJf[6 * i + 3:6 * i + 6],
+                                o[i], fb[s], d.geom_xpos[geom[s]], d.geom_xmat[geom[s], 2::3]) for i in range(2)]
+                           for s in ("L", "R")}
+
     def torques(self, d, stance: str, swing: str, ref_pos, ref_vel, ref_acc, swing_target, dt: float,
                 q_posture, touching: tuple[str, ...] | None = None, cop=None) -> np.ndarray | None:
         """Joint torques (per actuator) for the current state ``d``, or None if the QP fails.
@@ -233,43 +254,32 @@ class WholeBodyQP:
 
         Here the MuJoCo quantities go into preallocated buffers; the compiled
         :func:`~ipf_env.coman.qp_pieces.assemble` writes the problem from them, DAQP solves it."""
-        m, c, ix = self.m, self.c, self.ix
+        m, c = self.m, self.c
+        if d is not self._d:
+            self._bind(d)
         if c.contacts == "measured" and touching is not None:
             feet = tuple(s for s in (stance, swing) if s in touching)
         else:
             feet = (stance,)
-        qp = self._problem(feet, stance)
+        key = (feet, stance)
+        qp = self._problems.get(key) or self._problem(feet, stance)
         mujoco.mj_fullM(m, d, self._M)
         mujoco.mj_subtreeVel(m, d)
         # per contact foot, the Jacobian and its derivative at the contact origin (a point foot's
-        # sphere bottom, a box foot's sole centre): rows 6 i .. 6 i + 5 (translation, rotation)
-        Jf, dJf, origins = self._Jf, self._dJf, self._origins
+        # sphere bottom, a box foot's sole centre)
         for i, side in enumerate(feet):
-            o = origins[i]
+            Jp, Jr, dJp, dJr, o, body, gpos, gz = self._foot_jacs[side][i]
             if self.point_feet:
-                g = self.sphere[side]
-                o[:] = d.geom_xpos[g]
+                o[:] = gpos
                 o[2] -= self.radius[side]
-                mujoco.mj_jac(m, d, Jf[6 * i:6 * i + 3], None, o, self.foot_body[side])
-                mujoco.mj_jacDot(m, d, dJf[6 * i:6 * i + 3], None, o, self.foot_body[side])
             else:
-                g = self.box[side]
-                np.subtract(d.geom_xpos[g], self._half_height * d.geom_xmat[g, 2::3], out=o)
-                mujoco.mj_jac(m, d, Jf[6 * i:6 * i + 3], Jf[6 * i + 3:6 * i + 6], o, self.foot_body[side])
-                mujoco.mj_jacDot(m, d, dJf[6 * i:6 * i + 3], dJf[6 * i + 3:6 * i + 6], o, self.foot_body[side])
-        # the qdd tasks' Jacobians: torso 0:3, pelvis 3:6, swing foot level 6:9, swing ankle 9:12,
-        # stance foot level 12:15 (point feet, which can rotate on the ground)
-        torso, root = ix.torso_body, ix.root_body
-        fb = self.foot_body
-        self._jac_into(d, slice(0, 3), d.xpos[torso], torso, True)
-        self._jac_into(d, slice(3, 6), d.xpos[root], root, True)
-        self._jac_into(d, slice(6, 9), d.xpos[fb[swing]], fb[swing], True)
-        ankle = d.site_xpos[ix.ankle_site[swing]]
-        self._jac_into(d, slice(9, 12), ankle, fb[swing], False)
-        n_rows = 12
-        if self.point_feet or stance not in feet:  # a box foot on the ground cannot rotate: the contact rows hold it
-            self._jac_into(d, slice(12, 15), d.xpos[fb[stance]], fb[stance], True)
-            n_rows = 15
+                np.subtract(gpos, self._half_height * gz, out=o)
+            mujoco.mj_jac(m, d, Jp, Jr, o, body)
+            mujoco.mj_jacDot(m, d, dJp, dJr, o, body)
+        n_rows = 15 if self.point_feet or stance not in feet else 12
+        for Jp, Jr, dJp, dJr, point, body in self._task_jacs[swing][:n_rows // 3]:
+            mujoco.mj_jac(m, d, Jp, Jr, point, body)
+            mujoco.mj_jacDot(m, d, dJp, dJr, point, body)
         # swing ankle on its trajectory; its target moves once per IK period ``dt``: the velocity
         # reference is that move over dt, held until the next one (reset when the swing side changes)
         target = np.asarray(swing_target, dtype=float)
@@ -279,12 +289,12 @@ class WholeBodyQP:
             self._swing_vel = (target - self._swing_prev) / dt
             self._swing_prev = target.copy()
         use_cop = cop is not None
-        layout = self._layouts[(feet, stance)]
+        layout = self._layouts[key]
         assemble(qp.P, qp.q, qp.A, qp.lower, qp.upper, layout.T, layout.t, qp.P0, qp.lower0, qp.upper0,
                  layout.rows_at, self._M, d.qfrc_bias, d.qfrc_passive, d.qpos, d.qvel,
-                 Jf, dJf, origins, d.geom_xmat, layout.geoms, self.point_feet, self._corners,
-                 self._rows, self._rows_dot, n_rows, d.xmat, self._bodies[swing], ankle,
-                 d.subtree_com[root], d.subtree_linvel[root],
+                 self._Jf, self._dJf, self._origins, d.geom_xmat, layout.geoms, self.point_feet, self._corners,
+                 self._rows, self._rows_dot, n_rows, d.xmat, self._bodies[swing], self._ankle[swing],
+                 self._com, self._com_vel,
                  np.asarray(ref_pos, dtype=float), np.asarray(ref_vel, dtype=float), np.asarray(ref_acc, dtype=float),
                  target, self._swing_vel, np.asarray(cop, dtype=float) if use_cop else self._zero3, use_cop,
                  swing in feet, np.asarray(q_posture, dtype=float), self.act_qpos, self.act_dof,
