@@ -9,6 +9,7 @@ with a 95 % bootstrap confidence interval over phases.
 
 from __future__ import annotations
 
+import json
 import math
 from dataclasses import dataclass
 
@@ -70,7 +71,8 @@ def run_cell(spec: SweepSpec, controller_spec: str, f: int, d: int, p: int) -> t
     """One episode of the sweep: force ``f``, direction ``d``, onset phase ``p`` (its own seed)."""
     from .controllers import load_controller
 
-    key = (spec.env_id, spec.env_kwargs, controller_spec)
+    # nested kwargs (e.g. tracking={...}) are dicts: the key is their canonical JSON
+    key = (spec.env_id, json.dumps(dict(spec.env_kwargs), sort_keys=True, default=str), controller_spec)
     if key not in _EPISODE_CACHE:
         env = gym.make(spec.env_id, **dict(spec.env_kwargs))
         _EPISODE_CACHE[key] = (env, load_controller(controller_spec, env.action_space.shape[0], spec.env_id))

@@ -147,6 +147,15 @@ def test_sweep_is_deterministic():
     np.testing.assert_array_equal(a, b)
 
 
+def test_sweep_takes_nested_env_kwargs():
+    """An env kwarg whose value is a dict (``tracking={...}``) is a valid sweep setting (the
+    per-worker env cache keys on its canonical JSON, not on the unhashable dict)."""
+    from tuning.sweep import run_cell
+
+    spec = SweepSpec("ipf_env/IPFPush-v0", (50.0,), 1, 1, seed=0, env_kwargs=(("tracking", {}),))
+    assert run_cell(spec, "hand-tuned", 0, 0, 0)[0]
+
+
 def test_residual_policy_applies_its_offset(tmp_path):
     """A policy saved with offset.json acts as clip(offset + policy action); shipped names resolve per env."""
     from stable_baselines3 import PPO
