@@ -199,7 +199,8 @@ class TimingConfig(_Frozen):
     duration in ``[min_duration, max_duration]`` and its end no earlier than the next replan;
     the plan with the least slack (then the least cost) is kept. Later steps keep the nominal
     duration, so the DCM-offset bounds (eq. 10-11), which describe the gait after the step, do not
-    change."""
+    change. ``swing_speed`` couples the landing point to the remaining time on a plant whose swing
+    foot must travel there."""
 
     adaptive: bool = Field(False, description="decide the remaining duration of the current step at every replan")
     min_duration: float = Field(0.3, gt=0.0, le=5.0, description="shortest step, s")
@@ -208,6 +209,11 @@ class TimingConfig(_Frozen):
     candidates: int = Field(4, ge=1, le=20, description="other remaining durations tried when triggered")
     trigger_slack: float = Field(1e-3, ge=0.0, description="largest |CoP slack| of the nominal plan above which "
                                                            "the others are tried, m")
+    swing_speed: float | None = Field(
+        None, gt=0.0, description="m/s; with a swing foot position in the gait state (a robot's), the first landing "
+                                  "point stays within swing_speed * t_rem of it along x and y, so that a shorter step "
+                                  "cannot plan a landing its swing cannot reach; None: no limit (the IPF plants' "
+                                  "support switches to any foothold in the step range)")
 
     @model_validator(mode="after")
     def _ordered(self) -> TimingConfig:

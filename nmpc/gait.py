@@ -139,6 +139,9 @@ class GaitState:
             last row is only used as the far boundary of the CoM reference (eq. 8).
         com_height_refs: h_c_ref for the current and the N_f+1 next steps, m.
         elapsed: time since the current step started, s (fixed timing: T - t_rem).
+        swing_foot: where the swing foot is now (x, y), m, for a plant whose swing foot travels
+            (the robot): with ``timing.swing_speed`` the landing point stays within its reach in
+            the remaining time. None: it can land anywhere in the step range (the IPF plants).
     """
 
     step_index: int
@@ -148,6 +151,7 @@ class GaitState:
     foothold_refs: np.ndarray
     com_height_refs: np.ndarray
     elapsed: float = 0.0
+    swing_foot: np.ndarray | None = None
 
 
 def gait_state(gait: GaitConfig, time_in_gait: float, support: np.ndarray, n_future: int,

@@ -292,6 +292,16 @@ class MPCProblem:
         return np.minimum(np.maximum(X, self.lb), self.ub)
 
 
+def _intersect(a: tuple[float, float], b: tuple[float, float]) -> tuple[float, float]:
+    """The intersection of the intervals ``a`` and ``b``; if they do not meet, the point of ``b``
+    nearest to ``a`` (``b`` is the interval that must hold)."""
+    lo, hi = max(a[0], b[0]), min(a[1], b[1])
+    if lo <= hi:
+        return lo, hi
+    p = b[0] if a[1] < b[0] else b[1]
+    return p, p
+
+
 def build_problem(config: NMPCConfig, gait: GaitConfig, structure: ProblemStructure, H: np.ndarray,
                   pred: PredictionMatrices, state: IPFState, gait_state: GaitState,
                   planned_footholds: np.ndarray | None, previous_landing: np.ndarray | None,
@@ -374,6 +384,17 @@ def build_problem(config: NMPCConfig, gait: GaitConfig, structure: ProblemStruct
             k = lay.foothold(axis).start
             lb[k] = previous_landing[axis] + speed.low * replan_period
             ub[k] = previous_landing[axis] + speed.high * replan_period
+    if config.strategies.stepping and config.timing.adaptive and config.timing.swing_speed and gs.swing_foot is not None:
+        # the swing foot reaches at most swing_speed * t_rem along each axis (inside the step range)
+        lim = config.limits
+        reach = config.timing.swing_speed * t_rem
+        y_range = sorted(support[1] - gs.side * np.array(lim.step_y_first.as_tuple()))
+        ranges = ((support[0] + lim.step_x.low, support[0] + lim.step_x.high), tuple(y_range))
+        for axis in (0, 1):
+            k = lay.foothold(axis).start
+            c = float(gs.swing_foot[axis])
+            lo_r, hi_r = _intersect((c - reach, c + reach), ranges[axis])
+            lb[k], ub[k] = _intersect((lo_r, hi_r), (lb[k], ub[k]))
 
     # ---- CoP constraints: constants -----------------------------------------------------
     cop_cfg = config.cop

@@ -19,6 +19,7 @@ simulation clock. With adaptive step timing a step ends when the plan says or at
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Sequence
 
@@ -95,6 +96,9 @@ class ComanSimulation:
                 # the robot's swing needs this long: adaptive timing shortens steps no further
                 low = self.tracking.min_step_duration
                 cfg = cfg.with_timing(min_duration=low, max_duration=max(cfg.timing.max_duration, low))
+            if cfg.timing.adaptive and cfg.timing.swing_speed is None and self.tracking.swing_speed is not None:
+                # and lands no further than its swing foot can reach in the remaining time
+                cfg = cfg.with_timing(swing_speed=self.tracking.swing_speed)
             controller = NMPC(cfg, self.gait, scenario.replan_period)
         self.controller = controller
         self.omega = controller.config.model.omega
@@ -294,6 +298,9 @@ class ComanSimulation:
             if p is not None:
                 self._support = np.array([p[0], p[1], self._support[2]])
         gs = self.clock.gait_state(ctl, max(self.gait_time, 0.0), self._support, self.step_index, self.tick)
+        if self.clock.adaptive and ctl.config.timing.swing_speed is not None:
+            swing = self.data.site_xpos[self.ix.ankle_site[OTHER[side]]]
+            gs = dataclasses.replace(gs, swing_foot=swing[:2].copy())
         plan = ctl.solve(self.estimated_state(), gs, t)
         self.plan = plan
         self.clock.follow(plan, self.tick)  # adaptive timing: the swing is re-timed to the plan's step end

@@ -71,6 +71,11 @@ class TrackingConfig(BaseModel):
     min_step_duration: float = Field(
         0.3, gt=0.0, le=2.0, description="shortest step the robot's swing can make, s: adaptive step timing "
                                          "(timing.adaptive) shortens steps no further (0.2 s falls where 0.3 s recovers)")
+    swing_speed: float | None = Field(
+        None, gt=0.0, le=10.0, description="m/s the robot's swing foot covers along x and y: with adaptive step "
+                                           "timing the NMPC plans the landing point within reach of the swing foot "
+                                           "in the remaining time (timing.swing_speed); None (default): no limit "
+                                           "(1.0 and 1.5 measured no better, docs/nmpc.md)")
     swing_land_fraction: float = Field(
         1.0, gt=0.5, le=1.0, description="the swing foot reaches the ground at this fraction of the swing")
     torso_feedback: float = Field(

@@ -97,3 +97,28 @@ def test_the_robot_re_times_its_swing_and_recovers_a_push_fixed_timing_does_not(
     calm = ComanSimulation(stepping("finite_feet_timing", 3.3, plant="coman"), record=False)
     run(calm, 3.3)
     np.testing.assert_allclose(durations(calm), 0.8, atol=1e-9)
+
+
+def test_the_robot_plans_its_landing_within_reach_of_its_swing_foot():
+    """COMAN with ``tracking.swing_speed`` v: every plan's first landing point lies within v t_rem of
+    where the swing ankle is at that replan (MuJoCo's site position), along x and y, through a push
+    that shortens steps; without it (the default) the same push plans landings beyond that reach."""
+    from ipf_env.coman.model import OTHER
+    from ipf_env.coman.simulation import ComanSimulation
+
+    push = {"time": 2.0, "duration": 0.1, "force": [150.0, 0.0, 0.0]}
+    sc = stepping("finite_feet_timing", 3.5, [push], plant="coman")
+    excess = {}
+    for v in (0.8, None):
+        sim = ComanSimulation(sc.model_copy(update={"tracking": {"swing_speed": v}}), record=False)
+        assert sim.controller.config.timing.swing_speed == v
+        worst, seen = -1.0, 0
+        while sim.time < 3.5 - 1e-9 and not sim.fell:
+            swing = sim.data.site_xpos[sim.ix.ankle_site[OTHER[sim.stance_side(sim.step_index)]]][:2].copy()
+            sim.control_step()
+            p = sim.plan
+            worst = max(worst, float(np.max(np.abs(p.footholds[0, :2] - swing) - 0.8 * p.time_remaining)))
+            seen += 1
+        assert seen > 50
+        excess[v] = worst
+    assert excess[0.8] <= 1e-6 and excess[None] > 0.01, excess  # the bound is what holds the landing

@@ -3,6 +3,7 @@ capture time of the linear inverted pendulum, and the fixed-timing default left 
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -97,3 +98,27 @@ def test_an_unpushed_state_keeps_the_nominal_duration():
     com, vel = periodic_initial_state(GAIT, m.omega, np.zeros(3), m.com_height)
     p = ctl.solve(IPFState(com, vel, np.zeros(2), np.zeros(2)), ctl.gait_state(0.0, np.zeros(3), 0, 0.8, 0.0), 0.0)
     assert p.time_remaining == pytest.approx(0.8) and ctl.candidate_solves == 0
+
+
+def test_the_landing_stays_within_reach_of_the_swing_foot():
+    """``timing.swing_speed`` v with the swing foot at p: whatever remaining time t the adaptive NMPC
+    chooses, the first landing point is within v t of p along x and y (a robot's swing foot must
+    travel there). The same push without a swing foot (the IPF plants) lands further than that
+    reach, so the bound is what holds the landing back."""
+    free = NMPC(load_nmpc_config("finite_feet_timing"), GAIT, 0.05)
+    cfg = free.config.with_timing(swing_speed=0.4)
+    reach = NMPC(cfg, GAIT, 0.05)
+    m, lim = cfg.model, cfg.limits
+    c = cfg.cop.x.high
+    b = dcm_offset_bounds_x(lim.step_x.as_tuple(), m.omega, GAIT.step_duration, lim.dcm_margin_x)[1]
+    d = c + (lim.step_x.high + b - c) / math.exp(m.omega * 0.35)
+    state = _pushed_state(free, d)
+    elapsed = 0.1
+    gs = free.gait_state(elapsed, np.zeros(3), 0, 0.8 - elapsed, elapsed)
+    swing = np.array([0.0, -gs.side * GAIT.step_width])  # the other foot, lifting where it stood
+    p_free = free.solve(state, gs, 0.0)
+    p = reach.solve(state, dataclasses.replace(gs, swing_foot=swing), 0.0)
+    r = 0.4 * p.time_remaining
+    assert np.all(np.abs(p.footholds[0, :2] - swing) <= r + 1e-6), (p.footholds[0, :2], swing, r)
+    assert p_free.footholds[0, 0] - swing[0] > 0.4 * p_free.time_remaining + 0.01
+    assert gs.swing_foot is None and free.config.timing.swing_speed is None
