@@ -70,7 +70,10 @@ class NMPC:
         self.candidate_solves = 0
 
     def set_weights(self, weights) -> None:
-        """Replace the cost weights (e.g. a scheduled log-weight adjustment) keeping the warm start."""
+        """Replace the cost weights (e.g. a scheduled log-weight adjustment) keeping the warm start.
+        The same weights again keep the QP builders too (an env's reset applies its base weights)."""
+        if weights == self.config.weights:
+            return
         self.config = self.config.with_weights(weights)
         self.H = cost_hessian(self.config, self.layout, self.pred)
         # the QP builders depend on H: rebuilt lazily, for the structures actually used

@@ -68,6 +68,20 @@ def test_infeasible_qp_falls_back(finite_config, walking_gait):
     np.testing.assert_allclose(plan.inputs[:-1], first.inputs[1:])
 
 
+def test_the_same_weights_again_keep_the_qp_builders(finite_config, walking_gait):
+    """An env's reset applies its base weights every episode: the same weights keep the cached QP
+    builders (the same objects), other weights drop them."""
+    ctl = NMPC(finite_config, walking_gait)
+    st, support = initial_state(finite_config, walking_gait)
+    ctl.solve(st, ctl.gait_state(0.0, support, 0), 0.0)
+    builders = [b for _, b in ctl._structures.values()]
+    assert builders and all(b is not None for b in builders)
+    ctl.set_weights(finite_config.weights.scaled({}))
+    assert [b for _, b in ctl._structures.values()] == builders
+    ctl.set_weights(finite_config.weights.scaled({"lambda_xi": 10.0}))
+    assert all(b is None for _, b in ctl._structures.values())
+
+
 def test_weights_change_keeps_warm_start(finite_config, walking_gait):
     """set_weights changes the Hessian by exactly the weight change of eq. 4 and the next plan with
     it, and keeps the previous plan as the warm start."""
