@@ -61,6 +61,10 @@ class TrainConfig(_Frozen):
         "none", description="residual scheduling: env action = clip(offset + policy action); "
                             "'best-constant' uses the shipped best-constant vector of the env")
     checkpoint_freq: int = Field(8192, ge=1, description="checkpoint every this many environment steps (all envs)")
+    init_policy: str | None = Field(
+        None, description="fine-tuning: start from this saved policy's parameters (an SB3 .zip, or a folder holding "
+                          "policy.zip, e.g. tuning/policies/ComanPush-v0/learned); same algorithm, net_arch and "
+                          "action space; relative paths from the repository root")
     eval: EvalConfig = EvalConfig()
     ppo: PPOConfig = PPOConfig()
     sac: SACConfig = SACConfig()

@@ -7,7 +7,8 @@ PPO by default (SAC with ``algorithm: sac``), on ``n_envs`` parallel environment
 bar; ``EvalCallback`` on a fixed set of held-out push seeds (re-seeded before each evaluation;
 best model in ``RUN/best_model.zip``);
 ``CheckpointCallback`` every ``checkpoint_freq`` steps in ``RUN/checkpoints``. The resolved
-config is written to ``RUN/config.yaml``. ``--resume RUN`` continues a killed run from its
+config is written to ``RUN/config.yaml``. ``init_policy`` starts from a saved policy (fine-tuning).
+``--resume RUN`` continues a killed run from its
 last checkpoint (with SAC, its replay buffer too), losing at most one checkpoint interval.
 The final policy is ``RUN/policy.zip``.
 """
@@ -156,6 +157,24 @@ def make_model(cfg: TrainConfig, venv, run_dir: Path):
                 policy_kwargs=dict(net_arch=list(cfg.net_arch)), **common)
 
 
+def init_policy_path(value: str) -> Path:
+    """The .zip that ``init_policy`` names (a folder means its policy.zip); a ConfigError if absent."""
+    path = Path(value)
+    if not path.is_absolute() and not path.exists():
+        path = Path(__file__).resolve().parent.parent / path
+    if path.is_dir():
+        path = path / "policy.zip"
+    if not path.is_file():
+        raise ConfigError(f"init_policy = {value!r}: no such policy file ({path})")
+    return path
+
+
+def load_init_policy(model, value: str) -> None:
+    """Fine-tuning: the parameters of the saved policy ``value`` into ``model`` (SB3's
+    ``set_parameters``, every tensor matched by name and shape)."""
+    model.set_parameters(str(init_policy_path(value)), exact_match=True, device="cpu")
+
+
 def train(cfg: TrainConfig, run_dir: Path, resume: bool = False, progress: bool = True):
     """Train (or resume) and return the model; everything is written under ``run_dir``."""
     from stable_baselines3.common.callbacks import CallbackList
@@ -164,6 +183,8 @@ def train(cfg: TrainConfig, run_dir: Path, resume: bool = False, progress: bool 
     if not resume and list((run_dir / "checkpoints").glob("rl_model_*_steps.zip")):
         raise ConfigError(f"{run_dir} already holds checkpoints; pass --resume {run_dir} to continue it")
     checkpoint = latest_checkpoint(run_dir, need_replay_buffer=cfg.algorithm == "sac") if resume else None
+    if cfg.init_policy and not resume:
+        init_policy_path(cfg.init_policy)  # fail before any env starts
     (run_dir / "config.yaml").write_text(yaml.safe_dump(cfg.model_dump(mode="json"), sort_keys=False))
     (run_dir / "algorithm.txt").write_text(cfg.algorithm + "\n")
     offset = resolve_offset(cfg)
@@ -181,6 +202,9 @@ def train(cfg: TrainConfig, run_dir: Path, resume: bool = False, progress: bool 
             print(f"resuming {run_dir} from {checkpoint.name} ({model.num_timesteps} steps)")
         else:
             model = make_model(cfg, venv, run_dir)
+            if cfg.init_policy:
+                load_init_policy(model, cfg.init_policy)
+                print(f"starting from the parameters of {cfg.init_policy}")
         per_env = lambda steps: max(steps // cfg.n_envs, 1)  # noqa: E731 (callbacks count vector steps)
         callbacks = CallbackList([
             atomic_checkpoint_callback(per_env(cfg.checkpoint_freq), run_dir / "checkpoints",

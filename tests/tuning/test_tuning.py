@@ -84,6 +84,28 @@ def test_resume_after_kill(tmp_path):
     assert PPO.load(str(run / "policy.zip")).num_timesteps == 2048
 
 
+def test_init_policy_starts_from_the_saved_parameters(tmp_path):
+    """Fine-tuning (``init_policy``): a model with another seed takes every parameter of the saved
+    policy (a .zip or a folder with policy.zip); a missing one is a ConfigError naming the field."""
+    import torch
+    from stable_baselines3.common.vec_env import DummyVecEnv
+
+    from tuning.train import load_init_policy, make_model
+
+    venv = DummyVecEnv([lambda: gym.make("ipf_env/IPFPush-v0")])
+    a = make_model(parse_train_config({**TINY, "seed": 0}), venv, tmp_path)
+    a.save(str(tmp_path / "policy.zip"))
+    b = make_model(parse_train_config({**TINY, "seed": 1}), venv, tmp_path)
+    pa, pb = a.policy.state_dict(), b.policy.state_dict()
+    assert any(not torch.equal(pa[k], pb[k]) for k in pa)
+    load_init_policy(b, str(tmp_path))
+    pb = b.policy.state_dict()
+    assert all(torch.equal(pa[k], pb[k]) for k in pa)
+    with pytest.raises(ConfigError, match="init_policy"):
+        load_init_policy(b, str(tmp_path / "nowhere.zip"))
+    venv.close()
+
+
 def test_refuses_to_overwrite_a_run(tmp_path):
     """Starting a run into a folder that has checkpoints asks for --resume."""
     from tuning.train import train
