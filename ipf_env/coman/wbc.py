@@ -24,7 +24,9 @@ the pelvis and the swing foot level (a box foot on the ground is held by its con
 swing ankle on the tracker's swing trajectory, the whole-body IK solution as a weak posture
 reference for legs and waist and a firm one for the arms (they swing up into a low ceiling
 otherwise). Each task and constraint is a function of :mod:`ipf_env.coman.qp_pieces`, composed
-here in a fixed order into a problem preallocated per set of contact feet; DAQP solves it with
+in a fixed order by its compiled :func:`~ipf_env.coman.qp_pieces.assemble` into a problem
+preallocated per set of contact feet (:mod:`ipf_env.coman.qp_problem`; this module gathers
+MuJoCo's mass matrix and Jacobians for it); DAQP solves it with
 the joint ranges and ``f_z >= 0`` as bounds and the torque limits as two-sided rows. The joint
 torques ``tau = M_a qdd + h_a - J_c,a^T f`` go to the actuators, with joint-level feedback about
 the predicted motion until the next solve (:class:`ipf_env.coman.trackers.QPTracker`). A failed
