@@ -68,6 +68,12 @@ MUTATIONS = (
              '"upright": -self.config.upright_weight * float(np.sum(st.angles**2)),',
              '"upright": -self.config.upright_weight * float(np.sum(st.angle_rates**2)),',
              ("tests/ipf_env/test_push_env.py",)),
+    Mutation("swing_reach_without_time", "nmpc/mpc_problem.py",
+             "reach = config.timing.swing_speed * t_rem", "reach = config.timing.swing_speed",
+             ("tests/nmpc/test_timing.py",)),
+    Mutation("corner_jacobian_sign", "ipf_env/coman/qp_pieces.py",
+             "Jc[3 * c] = Jp[0] + r[2] * Jr[1] - r[1] * Jr[2]", "Jc[3 * c] = Jp[0] - r[2] * Jr[1] + r[1] * Jr[2]",
+             ("tests/ipf_env/test_qp_pieces.py",)),
 )
 
 
