@@ -235,3 +235,18 @@ def test_controllers_carry_the_env_kwargs_they_were_trained_with(tmp_path):
                                    "hand-tuned@nmpc=finite_feet_timing,adjust_timing=true")
     assert run_sweep(timed, "hand-tuned@nmpc=finite_feet_timing,adjust_timing=true", workers=1,
                      progress=False).all()
+
+
+def test_every_shipped_training_config_is_valid():
+    """Each tuning/configs/*.yaml parses, and an init_policy it names is shipped or is the output
+    of another shipped config (runs/tuning/<name>/policy.zip)."""
+    from tuning.config import CONFIG_DIR, load_train_config
+
+    configs = {p.stem: load_train_config(p) for p in sorted(CONFIG_DIR.glob("*.yaml"))}
+    assert {"ppo", "ppo_coman_timing", "ppo_coman_timing_finetune"} <= set(configs)
+    names = {c.name for c in configs.values()}
+    for stem, cfg in configs.items():
+        if cfg.init_policy:
+            p = Path(cfg.init_policy)
+            made_by = p.parts[:2] == ("runs", "tuning") and p.parent.name in names
+            assert (ROOT / p).exists() or made_by, (stem, cfg.init_policy)
