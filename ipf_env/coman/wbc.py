@@ -97,9 +97,10 @@ class WBCConfig(BaseModel):
 
 
 class _Layout(NamedTuple):
-    """What a set of contact feet fixes besides its problem: the feet's geoms (stance first), the
-    first rows of the floating-base, contact and torque-limit blocks, the torque map's buffers."""
+    """What a set of contact feet fixes: its preallocated problem, the feet's geoms (stance first),
+    the first rows of the floating-base, contact and torque-limit blocks, the torque map's buffers."""
 
+    problem: WholeBodyProblem
     geoms: np.ndarray
     rows_at: np.ndarray
     T: np.ndarray
@@ -136,6 +137,7 @@ class WholeBodyQP:
             self.point_feet = True
             self.sphere = {s: v[0] for s, v in spheres.items()}
             self.radius = {s: float(model.geom_size[self.sphere[s], 0]) for s in ("L", "R")}
+            self._corners = np.zeros((4, 3))  # unused: assemble takes an array either way
         elif all(len(v) == 1 for v in boxes.values()):
             self.point_feet = False
             self.box = {s: v[0] for s, v in boxes.items()}
@@ -151,19 +153,16 @@ class WholeBodyQP:
         self._M = np.zeros((nv, nv))
         self._rows = np.zeros((15, nv))  # task Jacobians: torso, pelvis, feet level, swing ankle
         self._rows_dot = np.zeros((15, nv))
-        self._problems: dict[tuple, WholeBodyProblem] = {}  # per set of contact feet
-        self._layouts: dict[tuple, _Layout] = {}
+        self._layouts: dict[tuple, _Layout] = {}  # per set of contact feet (and stance side)
         self._Jf, self._dJf = np.zeros((12, nv)), np.zeros((12, nv))  # per contact foot: 6 rows
         self._origins = np.zeros((2, 3))
         self._zero3 = np.zeros(3)
         self._d = None  # the MjData the views below belong to (_bind)
         # the bodies whose rotation the tasks use, per swing side: torso, pelvis, swing foot, stance foot
         self._bodies = {sw: np.array([index.torso_body, index.root_body, self.foot_body[sw],
-                                      self.foot_body["R" if sw == "L" else "L"]], dtype=np.int64)
+                                      self.foot_body[OTHER[sw]]], dtype=np.int64)
                         for sw in ("L", "R")}
         self._prm = parameters(config, self.mass, self.gravity)
-        if self.point_feet:
-            self._corners = np.zeros((4, 3))
         self._swing_side: str | None = None
         self._swing_prev = np.zeros(3)
         self._swing_vel = np.zeros(3)
@@ -190,12 +189,12 @@ class WholeBodyQP:
         R = d.geom_xmat[g].reshape(3, 3)
         return d.geom_xpos[g] - self._half_height * R[:, 2] + self._corners @ R.T
 
-    def _problem(self, feet: tuple[str, ...], stance: str) -> WholeBodyProblem:
-        """The preallocated QP for a set of contact feet (built once per set: its friction rows are
-        constant)."""
+    def _layout(self, feet: tuple[str, ...], stance: str) -> _Layout:
+        """The preallocated QP of a set of contact feet and what goes with it (built once per set:
+        its friction rows are constant)."""
         key = (feet, stance)
-        qp = self._problems.get(key)
-        if qp is None:
+        layout = self._layouts.get(key)
+        if layout is None:
             per_foot = 1 if self.point_feet else 4
             k = per_foot * len(feet)
             blocks = {"friction": 4 * k + 1 if k else 0, "torque_limits": self.m.nu, "floating_base": 6,
@@ -209,11 +208,11 @@ class WholeBodyQP:
                 # the sum of the contact forces: its matrix is the layout's
                 qp.fix_task("centroidal_force", centroidal_force_task(k, 1.0, np.zeros(3), 0.0)[0], self.c.w_force,
                             on="force")
-            self._problems[key] = qp
             foot_geoms = np.array([(self.sphere if self.point_feet else self.box)[s] for s in feet], dtype=np.int64)
             rows_at = np.array([qp.row_start(b) for b in ("floating_base", "contacts", "torque_limits")], dtype=np.int64)
-            self._layouts[key] = _Layout(foot_geoms, rows_at, np.zeros((self.m.nu, qp.n)), np.zeros(self.m.nu))
-        return qp
+            layout = _Layout(qp, foot_geoms, rows_at, np.zeros((self.m.nu, qp.n)), np.zeros(self.m.nu))
+            self._layouts[key] = layout
+        return layout
 
     def _bind(self, d) -> None:
         """Views of ``d``'s arrays that a solve reads, and the MuJoCo calls it makes, built once per
@@ -263,8 +262,8 @@ class WholeBodyQP:
             feet = tuple(s for s in (stance, swing) if s in touching)
         else:
             feet = (stance,)
-        key = (feet, stance)
-        qp = self._problems.get(key) or self._problem(feet, stance)
+        layout = self._layout(feet, stance)
+        qp = layout.problem
         mujoco.mj_fullM(m, d, self._M)
         mujoco.mj_subtreeVel(m, d)
         # per contact foot, the Jacobian and its derivative at the contact origin (a point foot's
@@ -291,7 +290,6 @@ class WholeBodyQP:
             self._swing_vel = (target - self._swing_prev) / dt
             self._swing_prev = target.copy()
         use_cop = cop is not None
-        layout = self._layouts[key]
         assemble(qp.P, qp.q, qp.A, qp.lower, qp.upper, layout.T, layout.t, qp.P0, qp.lower0, qp.upper0,
                  layout.rows_at, self._M, d.qfrc_bias, d.qfrc_passive, d.qpos, d.qvel,
                  self._Jf, self._dJf, self._origins, d.geom_xmat, layout.geoms, self.point_feet, self._corners,
@@ -305,9 +303,9 @@ class WholeBodyQP:
         if x is None:
             self.failures += 1
             return None
-        self.last_qdd = x[:self.nv]
+        nv = self.nv
+        self.last_qdd = x[:nv]
         # the stance foot's force (its points come first when it is in contact)
         n_st = (1 if self.point_feet else 4) if feet and feet[0] == stance else 0
-        nv = self.nv
         self.last_force = x[nv:nv + 3 * n_st].reshape(-1, 3).sum(axis=0)
         return layout.T @ x + layout.t
