@@ -235,7 +235,7 @@ class NMPC:
         pred = self.pred
         st = problem.structure
         state = problem.state
-        xhat = np.column_stack([state.channel(c) for c in range(5)])
+        xhat = state.channels()
         U = X[: 5 * lay.n_h].reshape(5, lay.n_h).T  # (N_h, 5)
         pos = pred.P_ps @ xhat + pred.P_pu @ U
         vel = pred.P_vs @ xhat + pred.P_vu @ U

@@ -43,6 +43,10 @@ class IPFState:
                 raise InvalidStateError(f"state field {name!r} is not finite: {value.tolist()}")
             object.__setattr__(self, name, value)
 
+    def channels(self) -> np.ndarray:
+        """(2, 5): positions and velocities of the channels (c_x, c_y, c_z, theta_r, theta_p)."""
+        return np.array([[*self.com, *self.angles], [*self.com_vel, *self.angle_rates]])
+
     def channel(self, index: int) -> np.ndarray:
         """[position, velocity] of channel ``index`` in (c_x, c_y, c_z, theta_r, theta_p)."""
         if index < 3:

@@ -35,7 +35,7 @@ from .gait import GaitConfig, GaitState, dcm_offset_bounds_x, dcm_offset_bounds_
 from .layout import ConstraintRows, DecisionLayout
 from .model import IPFState
 from .prediction import PredictionMatrices
-from .references import horizontal_com_reference, step_index_of_times
+from .references import ComReference, step_index_of_times
 
 #: Names of the slack variables, in the order of the decision vector.
 SLACK_NAMES: tuple[str, ...] = ("xi_xl", "xi_xu", "xi_yl", "xi_yu")
@@ -71,6 +71,15 @@ class ProblemStructure:
     acc_lb: np.ndarray  # (N_t,) structural lower bounds
     acc_ub: np.ndarray
     pinned: np.ndarray  # (N_t,) variables fixed at every tick
+    # eq. 7-8 at the ends of the intervals, per exact time remaining (a few float roundings of it)
+    com_reference: dict[float, ComReference]
+    # the state term of each linear row (lin_state_x against its channel), as a gather
+    lin_has_state: np.ndarray = field(init=False)
+    lin_state_channel: np.ndarray = field(init=False)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "lin_has_state", self.lin_channel >= 0)
+        object.__setattr__(self, "lin_state_channel", np.maximum(self.lin_channel, 0))
 
 
 def build_structure(config: NMPCConfig, gait: GaitConfig, time_remaining: float, side: int,
@@ -227,6 +236,7 @@ def build_structure(config: NMPCConfig, gait: GaitConfig, time_remaining: float,
         lin_state_x=np.array(state_x), lin_channel=np.array(channel), lin_bounds=np.array(bounds),
         lin_names=tuple(names), rows=ConstraintRows.from_names(tuple(names)), cop_X=(LA, BA, CA, EA, FA), cop_sign=sign, acc_lb=lb, acc_ub=ub,
         pinned=pinned,
+        com_reference={time_remaining: ComReference((np.arange(n_h) + 1) * dt, steps_end, time_remaining, T, omega)},
     )
 
 
@@ -326,15 +336,18 @@ def build_problem(config: NMPCConfig, gait: GaitConfig, structure: ProblemStruct
     support = gs.support
     refs = gs.foothold_refs  # (N_f + 1, 3)
 
-    xhat = np.column_stack([state.channel(c) for c in range(5)])  # (2, 5)
+    xhat = state.channels()  # (2, 5)
 
     # ---- references (eq. 6-8) ---------------------------------------------------------------
     boundary_footholds = refs[:, :2].copy()
     if planned_footholds is not None:
         boundary_footholds[:n_f] = planned_footholds[:, :2]
-    t_end = (np.arange(n_h) + 1) * dt
-    xy_ref = horizontal_com_reference(state.com[:2], support[:2], boundary_footholds, t_end,
-                                      structure.steps_end, t_rem, T, omega)
+    com_reference = structure.com_reference.get(t_rem)
+    if com_reference is None:  # a structure serves the times within 1 us of its own: one per exact value
+        com_reference = ComReference((np.arange(n_h) + 1) * dt, structure.steps_end, t_rem, T, omega)
+        if len(structure.com_reference) < 16:
+            structure.com_reference[t_rem] = com_reference
+    xy_ref = com_reference(state.com[:2], support[:2], boundary_footholds)
     heights = np.concatenate([[support[2]], refs[:, 2]])
     steps_end = np.minimum(structure.steps_end, n_f + 1)
     z_ref = gs.com_height_refs[steps_end] + heights[steps_end]
@@ -355,8 +368,8 @@ def build_problem(config: NMPCConfig, gait: GaitConfig, structure: ProblemStruct
     g[lay.foothold(1)] = -w.delta_dy * fh_ref[:, 1]
 
     # ---- linear constraint bounds -------------------------------------------------------------
-    ch = structure.lin_channel
-    state_term = np.where(ch >= 0, np.einsum("ij,ji->i", structure.lin_state_x, xhat[:, np.maximum(ch, 0)]), 0.0)
+    state_term = np.where(structure.lin_has_state,
+                          np.einsum("ij,ji->i", structure.lin_state_x, xhat[:, structure.lin_state_channel]), 0.0)
     lo = structure.lin_bounds[:, 0] - state_term
     hi = structure.lin_bounds[:, 1] - state_term
     rows = structure.rows
@@ -407,7 +420,7 @@ def build_problem(config: NMPCConfig, gait: GaitConfig, structure: ProblemStruct
     ly = cy0 - es * support[1]
     l0 = np.concatenate([lx - cop_cfg.x.high, lx - cop_cfg.x.low, ly - cop_cfg.y.high, ly - cop_cfg.y.low])
     cz = cz0 - es * support[2]
-    c0 = np.tile(cz, 4)
+    c0 = np.concatenate((cz, cz, cz, cz))
     b0 = np.full(4 * n_h, g0)
     LA, BA, CA, EA, FA = structure.cop_X
     cop = CopConstraints(LA, l0, BA, b0, CA, c0, EA, FA, structure.cop_sign)

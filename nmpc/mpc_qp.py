@@ -26,11 +26,14 @@ safeguards of 1e3) are dropped from the QP.
 from __future__ import annotations
 
 import warnings
+from ctypes import c_int
 
+import daqp
 import numpy as np
 import qpsolvers
 from scipy.linalg import solve_triangular
 
+from .compiled import build_scaled_qp, take_step
 from .exceptions import ConfigError
 from .mpc_problem import MPCProblem, ProblemStructure
 
@@ -51,12 +54,16 @@ class QPBuilder:
         self.free = np.nonzero(~fixed)[0]
         self.scale = scale
         self.blocks = tuple(b for b in lay.blocks if not fixed[b].all())
+        # eq. 12's blocks as one index and the start of each block in it (one reduction per iterate)
+        self._block_index = np.concatenate([np.arange(b.start, b.stop) for b in self.blocks])
+        self._block_starts = np.cumsum([0] + [b.stop - b.start for b in self.blocks[:-1]])
         free = self.free
         n = len(free)
         Hf = H[np.ix_(free, free)]
         A = structure.A_lin[:, free]
         self._A = structure.A_lin
         self._nq = structure.cop_sign.shape[0]
+        self._identity = np.eye(n)
         if not scale:
             self.T = None
             self.P = Hf
@@ -92,36 +99,32 @@ class QPBuilder:
         self.G[n_lo + n_hi: n_lo + n_hi + n_lin] = AT
         self.G[n_lo + n_hi + n_lin: n_lo + n_hi + 2 * n_lin] = -AT
         self._cop_row0 = n_lo + n_hi + 2 * n_lin
-        self._TA_cache = None
+        self._h = np.empty(self.G.shape[0])
 
     def build(self, problem: MPCProblem, X: np.ndarray) -> qpsolvers.Problem:
         """The QP at the iterate ``X`` (in the step variable of this builder)."""
         free = self.free
-        q_val, J = problem.cop.values_and_jacobian(X)
-        grad = (problem.H @ X + problem.g)[free]
-        AX = self._A @ X
-        Jf = J[:, free]
-        c0 = self._cop_row0
+        cop = problem.cop
         if self.T is None:
-            self.G[c0:] = Jf
+            q_val, J = cop.values_and_jacobian(X)
+            grad = (problem.H @ X + problem.g)[free]
+            AX = self._A @ X
+            c0 = self._cop_row0
+            self.G[c0:] = J[:, free]
             h = np.concatenate([problem.lin_hi - AX, AX - problem.lin_lo, -q_val])
             return qpsolvers.Problem(self.P, grad, self.G, h, lb=problem.lb[free] - X[free],
                                      ub=problem.ub[free] - X[free])
-        JT = Jf @ self.T
-        jn = np.maximum(np.linalg.norm(JT, axis=1), 1e-300)
-        self.G[c0:] = JT / jn[:, None]
-        h = np.concatenate([
-            (X[self._lo_idx] - problem.lb[self._lo_idx]) / self._lo_norm,
-            (problem.ub[self._hi_idx] - X[self._hi_idx]) / self._hi_norm,
-            (problem.lin_hi - AX) / self._lin_norm,
-            (AX - problem.lin_lo) / self._lin_norm,
-            -q_val / jn,
-        ])
-        return qpsolvers.Problem(self.P, self.T.T @ grad, self.G, h)
+        f = build_scaled_qp(X, problem.H, problem.g, self._A, problem.lb, problem.ub, problem.lin_lo, problem.lin_hi,
+                            cop.LA, cop.l0, cop.BA, cop.b0, cop.CA, cop.c0, cop.EA, cop.FA, cop.sign, free, self.T,
+                            self._lo_idx, self._hi_idx, self._lo_norm, self._hi_norm, self._lin_norm, self.G,
+                            self._cop_row0, self._h)
+        return qpsolvers.Problem(self.P, f, self.G, self._h.copy())
 
-    def step(self, z: np.ndarray) -> np.ndarray:
-        """The step of the free variables from the QP's solution."""
-        return z if self.T is None else self.T @ z
+    def step(self, X: np.ndarray, z: np.ndarray, rule: str) -> tuple[np.ndarray, float]:
+        """The next iterate from the QP's solution ``z`` and eq. 12's value of the step:
+        ``F_i = max |dX_i|`` over each block with free variables, their min (or max)."""
+        T = self._identity if self.T is None else self.T
+        return take_step(X, z, T, self.free, self._block_index, self._block_starts, rule == "min")
 
 
 def check_backend(name: str) -> str:
@@ -131,9 +134,40 @@ def check_backend(name: str) -> str:
     return name
 
 
+_NO_LOWER: dict[int, tuple[np.ndarray, np.ndarray]] = {}  # per row count: lower bounds, senses
+
+
+def _solve_daqp(qp: qpsolvers.Problem) -> np.ndarray | None:
+    """DAQP's own interface on the arrays qpsolvers would pass it (``G x <= h``, bounds first):
+    the same solution bit for bit, without qpsolvers' per-call checks and copies."""
+    G, h, lb, ub = qp.G, qp.h, qp.lb, qp.ub
+    if lb is None and ub is None:
+        m = len(h)
+        if m not in _NO_LOWER:
+            _NO_LOWER[m] = (np.full(m, -1e30), np.zeros(m, dtype=c_int))
+        lower, sense = _NO_LOWER[m]  # DAQP reads them, never writes
+        x, _, flag, _ = daqp.solve(qp.P, qp.q, G, h, lower, sense)
+        return x if flag > 0 else None
+    n = len(qp.q)
+    upper = np.empty(n + len(h))
+    lower = np.full(n + len(h), -1e30)
+    upper[:n] = ub if ub is not None else 1e30
+    if lb is not None:
+        lower[:n] = lb
+    upper[n:] = h
+    x, _, flag, _ = daqp.solve(qp.P, qp.q, G, upper, lower, np.zeros(len(upper), dtype=c_int))
+    return x if flag > 0 else None
+
+
 def solve_qp(qp: qpsolvers.Problem, backend: str) -> tuple[np.ndarray | None, str]:
-    """Solve through qpsolvers; returns ``(z, status)``, ``z`` None on failure."""
+    """Solve through qpsolvers (DAQP through its own interface); returns ``(z, status)``, ``z``
+    None on failure."""
     try:
+        if backend == "daqp":
+            x = _solve_daqp(qp)
+            if x is None or not np.all(np.isfinite(x)):
+                return None, "infeasible or failed"
+            return x, "solved"
         if backend in _SPARSE_ONLY:
             from scipy import sparse
 

@@ -31,30 +31,54 @@ def lip_boundary_reference(start: np.ndarray, end: np.ndarray, support: np.ndarr
     ``x(t) - d = A cosh(omega t) + B sinh(omega t)`` with ``A = x_s - d`` and ``B`` chosen
     so that ``x(duration) = x_e``. Arrays broadcast; a zero-length segment returns ``end``.
     """
+    return _lip_boundary(start, end, support, np.cosh(omega * duration), np.sinh(omega * duration),
+                         np.cosh(omega * t), np.sinh(omega * t))
+
+
+def _lip_boundary(start, end, support, ch_d, sh_d, ch_t, sh_t) -> np.ndarray:
     A = start - support
-    sh_d = np.sinh(omega * duration)
     safe = sh_d > 1e-9
-    B = np.where(safe, (end - support - A * np.cosh(omega * duration)) / np.where(safe, sh_d, 1.0), 0.0)
-    x = support + A * np.cosh(omega * t) + B * np.sinh(omega * t)
+    B = np.where(safe, (end - support - A * ch_d) / np.where(safe, sh_d, 1.0), 0.0)
+    x = support + A * ch_t + B * sh_t
     return np.where(safe, x, end)
+
+
+class ComReference:
+    """Eq. 7-8 at fixed sample times and steps (one per problem structure): the parts that
+    depend only on the timing (segment of each sample, its hyperbolic terms) computed once.
+
+    ``footholds_xy`` of :meth:`__call__` holds the footholds 1 .. N_f + 1 (the last one only
+    closes the last segment), e.g. from the previous plan, with reference footholds beyond it.
+    """
+
+    def __init__(self, sample_times: np.ndarray, steps: np.ndarray, time_remaining: float, step_duration: float,
+                 omega: float) -> None:
+        steps = np.asarray(steps)
+        self.steps = steps
+        self._next = steps + 1  # clipped to the supports given, per call
+        self._prev = np.maximum(steps - 1, 0)
+        self._current = (steps == 0)[:, None]
+        seg_start = np.where(steps == 0, 0.0, time_remaining + (steps - 1) * step_duration)
+        duration = np.where(steps == 0, time_remaining, step_duration)[:, None]
+        t = (np.asarray(sample_times, dtype=float) - seg_start)[:, None]
+        self._hyperbolic = (np.cosh(omega * duration), np.sinh(omega * duration), np.cosh(omega * t),
+                            np.sinh(omega * t))
+
+    def __call__(self, com_xy: np.ndarray, support_xy: np.ndarray, footholds_xy: np.ndarray) -> np.ndarray:
+        """The reference at the sample times, shape (n, 2)."""
+        supports = np.vstack([support_xy[None, :], footholds_xy])  # support of step j
+        steps = self.steps
+        sup = supports[steps]
+        nxt = supports[np.minimum(self._next, len(supports) - 1)]
+        prev = supports[self._prev]
+        start = np.where(self._current, com_xy[None, :], 0.5 * (prev + sup))
+        end = 0.5 * (sup + nxt)
+        return _lip_boundary(start, end, sup, *self._hyperbolic)
 
 
 def horizontal_com_reference(com_xy: np.ndarray, support_xy: np.ndarray, footholds_xy: np.ndarray,
                              sample_times: np.ndarray, steps: np.ndarray, time_remaining: float,
                              step_duration: float, omega: float) -> np.ndarray:
-    """Eq. 7-8 evaluated at ``sample_times`` (steps given by ``steps``), shape (n, 2).
-
-    ``footholds_xy`` holds the footholds 1 .. N_f + 1 (the last one only closes the last
-    segment), e.g. from the previous plan, with reference footholds beyond it.
-    """
-    supports = np.vstack([support_xy[None, :], footholds_xy])  # support of step j
-    sup = supports[steps]
-    nxt = supports[np.minimum(steps + 1, len(supports) - 1)]
-    prev = supports[np.maximum(steps - 1, 0)]
-    current = (steps == 0)[:, None]
-    start = np.where(current, com_xy[None, :], 0.5 * (prev + sup))
-    end = 0.5 * (sup + nxt)
-    seg_start = np.where(steps == 0, 0.0, time_remaining + (steps - 1) * step_duration)
-    duration = np.where(steps == 0, time_remaining, step_duration)[:, None]
-    t = (sample_times - seg_start)[:, None]
-    return lip_boundary_reference(start, end, sup, duration, omega, t)
+    """Eq. 7-8 evaluated at ``sample_times`` (steps given by ``steps``), shape (n, 2); see
+    :class:`ComReference`."""
+    return ComReference(sample_times, steps, time_remaining, step_duration, omega)(com_xy, support_xy, footholds_xy)

@@ -20,13 +20,6 @@ class SQPResult:
     message: str
 
 
-def termination_value(dX: np.ndarray, blocks: tuple[slice, ...], rule: str) -> float:
-    """Eq. 12: ``F_i = max |dX_i|`` over each block with free variables; min (or max) over i."""
-    a = np.abs(dX)
-    values = [a[b].max() for b in blocks]
-    return float(min(values) if rule == "min" else max(values))
-
-
 def solve_sqp(problem: MPCProblem, X0: np.ndarray, builder: QPBuilder, max_iterations: int,
               tolerance: float, rule: str, backend: str) -> SQPResult:
     """Iterate ``X += dX`` from ``X0`` until eq. 12 holds or ``max_iterations`` QPs ran.
@@ -34,16 +27,12 @@ def solve_sqp(problem: MPCProblem, X0: np.ndarray, builder: QPBuilder, max_itera
     A failed QP stops the loop and keeps the last iterate (``X0`` if the first failed).
     """
     X = problem.clip_to_bounds(X0)
-    free = builder.free
     term = np.inf
-    dX = np.zeros_like(X)
     for k in range(max_iterations):
         z, message = solve_qp(builder.build(problem, X), backend)
         if z is None:
             return SQPResult(X, k, term, "failed", 1, message)
-        dX[free] = builder.step(z)
-        X = X + dX
-        term = termination_value(dX, builder.blocks, rule)
+        X, term = builder.step(X, z, rule)
         if term <= tolerance:
             return SQPResult(X, k + 1, term, "converged", 0, "")
     return SQPResult(X, max_iterations, term, "max_iterations", 0, "")

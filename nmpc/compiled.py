@@ -1,0 +1,169 @@
+"""The per-iteration work of the SQP (building one QP, taking its step), compiled with Numba.
+
+Each kernel performs the same floating-point operations, in the same order, as the NumPy
+expression it replaces (written next to it): matrix products through ``np.dot`` (the same BLAS
+call as NumPy's ``@`` on these layouts), row norms through NumPy's pairwise summation, so a plan
+is bit for bit the one of the NumPy code (``tests/nmpc/test_compiled.py`` checks the kernels
+against those expressions; ``benchmarks.scenario_digest`` checks whole runs). What it saves is
+the per-call overhead of about forty small NumPy operations per SQP iteration.
+
+Compiled once per machine (``cache=True``, in ``__pycache__``); everything compiled in ``nmpc``
+lives in this one module so that editing any of it invalidates Numba's cache of all of it.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+jit = njit(cache=True)
+
+
+@jit
+def _block_sum(a: np.ndarray, start: int, n: int) -> float:
+    """NumPy's pairwise summation of ``a[start:start + n]`` for ``n <= 128``: eight accumulators."""
+    if n < 8:
+        res = 0.0
+        for i in range(n):
+            res += a[start + i]
+        return res
+    r0, r1, r2, r3 = a[start], a[start + 1], a[start + 2], a[start + 3]
+    r4, r5, r6, r7 = a[start + 4], a[start + 5], a[start + 6], a[start + 7]
+    i = 8
+    while i < n - (n % 8):
+        k = start + i
+        r0 += a[k]
+        r1 += a[k + 1]
+        r2 += a[k + 2]
+        r3 += a[k + 3]
+        r4 += a[k + 4]
+        r5 += a[k + 5]
+        r6 += a[k + 6]
+        r7 += a[k + 7]
+        i += 8
+    res = ((r0 + r1) + (r2 + r3)) + ((r4 + r5) + (r6 + r7))
+    while i < n:
+        res += a[start + i]
+        i += 1
+    return res
+
+
+@jit
+def pairwise_sum(a: np.ndarray, start: int, n: int) -> float:
+    """``np.add.reduce(a[start:start + n])`` for a contiguous ``a``, bit for bit: NumPy's pairwise
+    summation (blocks of up to 128 entries, halves above: ``n2 = n / 2`` rounded down to a multiple
+    of 8). The halving is evaluated with an explicit stack: Numba's cache does not load recursive
+    functions reliably."""
+    if n <= 128:
+        return _block_sum(a, start, n)
+    starts = np.empty(128, np.int64)
+    lengths = np.empty(128, np.int64)
+    expanded = np.zeros(128, np.bool_)
+    values = np.empty(128)
+    sp, vp = 1, 0
+    starts[0], lengths[0], expanded[0] = start, n, False
+    while sp > 0:
+        sp -= 1
+        s, m = starts[sp], lengths[sp]
+        if m <= 128:
+            values[vp] = _block_sum(a, s, m)
+            vp += 1
+        elif expanded[sp]:  # both halves done: left below right
+            values[vp - 2] = values[vp - 2] + values[vp - 1]
+            vp -= 1
+        else:
+            m2 = m // 2
+            m2 -= m2 % 8
+            starts[sp], lengths[sp], expanded[sp] = s, m, True
+            starts[sp + 1], lengths[sp + 1], expanded[sp + 1] = s + m2, m - m2, False
+            starts[sp + 2], lengths[sp + 2], expanded[sp + 2] = s, m2, False
+            sp += 3
+    return values[0]
+
+
+@jit
+def row_norms(M: np.ndarray) -> np.ndarray:
+    """``np.linalg.norm(M, axis=1)`` bit for bit (``sqrt(add.reduce(M * M, axis=1))``)."""
+    m, n = M.shape
+    out = np.empty(m)
+    sq = np.empty(n)
+    for i in range(m):
+        for j in range(n):
+            sq[j] = M[i, j] * M[i, j]
+        out[i] = np.sqrt(pairwise_sum(sq, 0, n))
+    return out
+
+
+@jit
+def cop_values_and_jacobian(X, LA, l0, BA, b0, CA, c0, EA, FA, sign, cols):
+    """:meth:`nmpc.cop_constraints.CopConstraints.values_and_jacobian` with the Jacobian's columns
+    ``cols`` only: ``q = s (L B - C E + F X)``, ``J = s (B LA + L BA - E CA - C EA + FA)``."""
+    L = np.dot(LA, X) + l0
+    B = np.dot(BA, X) + b0
+    C = np.dot(CA, X) + c0
+    E = np.dot(EA, X)
+    F = np.dot(FA, X)
+    m = len(l0)
+    q = np.empty(m)
+    J = np.empty((m, len(cols)))
+    for i in range(m):
+        q[i] = sign[i] * (L[i] * B[i] - C[i] * E[i] + F[i])
+        for jj in range(len(cols)):
+            j = cols[jj]
+            J[i, jj] = sign[i] * ((((B[i] * LA[i, j] + L[i] * BA[i, j]) - E[i] * CA[i, j]) - C[i] * EA[i, j])
+                                  + FA[i, j])
+    return q, J
+
+
+@jit
+def build_scaled_qp(X, H, g, A, lb, ub, lin_lo, lin_hi, LA, l0, BA, b0, CA, c0, EA, FA, sign, free, T,
+                    lo_idx, hi_idx, lo_norm, hi_norm, lin_norm, G, cop_row0, h):
+    """:meth:`nmpc.mpc_qp.QPBuilder.build` (scaled): writes the CoP rows of ``G`` and all of ``h``
+    for the iterate ``X``; returns the linear cost ``T^T (H X + g)_free``."""
+    q, Jf = cop_values_and_jacobian(X, LA, l0, BA, b0, CA, c0, EA, FA, sign, free)
+    full = np.dot(H, X) + g
+    grad = np.empty(len(free))
+    for k in range(len(free)):
+        grad[k] = full[free[k]]
+    AX = np.dot(A, X)
+    JT = np.dot(Jf, T)
+    jn = row_norms(JT)
+    for i in range(len(jn)):
+        jn[i] = max(jn[i], 1e-300)
+        for j in range(JT.shape[1]):
+            G[cop_row0 + i, j] = JT[i, j] / jn[i]
+    a = 0
+    for k in range(len(lo_idx)):
+        h[a + k] = (X[lo_idx[k]] - lb[lo_idx[k]]) / lo_norm[k]
+    a += len(lo_idx)
+    for k in range(len(hi_idx)):
+        h[a + k] = (ub[hi_idx[k]] - X[hi_idx[k]]) / hi_norm[k]
+    a += len(hi_idx)
+    n_lin = len(lin_norm)
+    for k in range(n_lin):
+        h[a + k] = (lin_hi[k] - AX[k]) / lin_norm[k]
+        h[a + n_lin + k] = (AX[k] - lin_lo[k]) / lin_norm[k]
+    a += 2 * n_lin
+    for k in range(len(q)):
+        h[a + k] = -q[k] / jn[k]
+    return np.dot(T.T, grad)
+
+
+@jit
+def take_step(X, z, T, free, block_index, block_starts, rule_min):
+    """The SQP step ``X + dX`` with ``dX_free = T z`` (zero elsewhere) and eq. 12's value for it:
+    ``F_i = max |dX_i|`` per block, their min (``rule_min``) or max."""
+    dX = np.zeros(len(X))
+    step = np.dot(T, z)
+    for k in range(len(free)):
+        dX[free[k]] = step[k]
+    X_new = X + dX
+    n_blocks = len(block_starts)
+    term = np.inf if rule_min else -np.inf
+    for b in range(n_blocks):
+        stop = block_starts[b + 1] if b + 1 < n_blocks else len(block_index)
+        F = 0.0
+        for k in range(block_starts[b], stop):
+            F = max(F, abs(dX[block_index[k]]))
+        term = min(term, F) if rule_min else max(term, F)
+    return X_new, term

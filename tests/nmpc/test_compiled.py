@@ -1,0 +1,90 @@
+"""The compiled SQP kernels against the NumPy expressions they replace, bit for bit, and the
+unscaled SQP (which does not use them) against the scaled one."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from nmpc import IPFState
+from nmpc.compiled import cop_values_and_jacobian, pairwise_sum, row_norms, take_step
+from nmpc.mpc_qp import QPBuilder
+from nmpc.sqp import solve_sqp
+from tests.conftest import initial_state, problem_at
+
+
+@pytest.mark.parametrize("n", [0, 1, 7, 8, 9, 57, 128, 129, 136, 300, 1031, 5000])
+def test_pairwise_sum_and_row_norms_are_numpys_bit_for_bit(rng, n):
+    x = rng.standard_normal(n) * 10.0 ** rng.uniform(-4, 4, n)
+    assert pairwise_sum(x, 0, n) == np.add.reduce(x)
+    if n:
+        M = rng.standard_normal((5, n)) * 10.0 ** rng.uniform(-4, 4, (5, 1))
+        assert np.array_equal(row_norms(M), np.linalg.norm(M, axis=1))
+
+
+@pytest.fixture
+def pushed_problem(finite_config, walking_gait):
+    st, _ = initial_state(finite_config, walking_gait)
+    st = IPFState(st.com, st.com_vel + np.array([0.4, 0.2, 0.0]), st.angles, st.angle_rates)
+    _, problem = problem_at(finite_config, walking_gait, 0.4, st)
+    return problem
+
+
+def test_cop_kernel_is_the_numpy_expression(pushed_problem, rng):
+    c = pushed_problem.cop
+    X = rng.standard_normal(pushed_problem.layout.n_total) * 0.1
+    q_ref, J_ref = c.values_and_jacobian(X)
+    cols = np.nonzero(~pushed_problem.fixed)[0]
+    q, J = cop_values_and_jacobian(X, c.LA, c.l0, c.BA, c.b0, c.CA, c.c0, c.EA, c.FA, c.sign, cols)
+    assert np.array_equal(q, q_ref) and np.array_equal(J, J_ref[:, cols])
+    # and the Jacobian is the derivative of the values (central differences; q is quadratic in X)
+    e = 1e-6
+    for j in rng.choice(cols, 8, replace=False):
+        d = np.zeros_like(X)
+        d[j] = e
+        np.testing.assert_allclose((c.values(X + d) - c.values(X - d)) / (2 * e), J_ref[:, j], atol=1e-6)
+
+
+def test_build_and_step_kernels_are_the_numpy_expressions(pushed_problem, rng):
+    """The scaled QP of an iterate, written out in NumPy (eq. in nmpc/mpc_qp.py), against the kernel."""
+    p = pushed_problem
+    b = QPBuilder(p.structure, p.H)
+    X = p.clip_to_bounds(rng.standard_normal(p.layout.n_total) * 0.1)
+    qp = b.build(p, X)
+    free = b.free
+    q_val, J = p.cop.values_and_jacobian(X)
+    grad = (p.H @ X + p.g)[free]
+    AX = p.A_lin @ X
+    JT = J[:, free] @ b.T
+    jn = np.maximum(np.linalg.norm(JT, axis=1), 1e-300)
+    h = np.concatenate([(X[b._lo_idx] - p.lb[b._lo_idx]) / b._lo_norm, (p.ub[b._hi_idx] - X[b._hi_idx]) / b._hi_norm,
+                        (p.lin_hi - AX) / b._lin_norm, (AX - p.lin_lo) / b._lin_norm, -q_val / jn])
+    assert np.array_equal(qp.G[b._cop_row0:], JT / jn[:, None])
+    assert np.array_equal(qp.h, h)
+    assert np.array_equal(qp.q, b.T.T @ grad)
+    # the step: dX_free = T z, eq. 12 over the blocks with free variables
+    z = rng.standard_normal(len(free))
+    dX = np.zeros_like(X)
+    dX[free] = b.T @ z
+    X_new, term = b.step(X, z, "min")
+    assert np.array_equal(X_new, X + dX)
+    per_block = [np.abs(dX[blk]).max() for blk in b.blocks]
+    assert term == min(per_block)
+    assert b.step(X, z, "max")[1] == max(per_block)
+    # take_step with identity scaling is the plain step
+    I = np.eye(len(free))
+    X2, _ = take_step(X, z, I, free, b._block_index, b._block_starts, True)
+    dX[free] = z
+    assert np.array_equal(X2, X + dX)
+
+
+def test_unscaled_sqp_reaches_the_scaled_solution(pushed_problem):
+    """sqp.scale false (the paper's plain QP in dX, no compiled kernel) and true converge to the
+    same point."""
+    p = pushed_problem
+    X0 = np.zeros(p.layout.n_total)
+    X0[p.fixed] = p.lb[p.fixed]
+    scaled = solve_sqp(p, X0, QPBuilder(p.structure, p.H, scale=True), 30, 1e-10, "max", "daqp")
+    plain = solve_sqp(p, X0, QPBuilder(p.structure, p.H, scale=False), 30, 1e-10, "max", "daqp")
+    assert scaled.status == plain.status == "converged"
+    np.testing.assert_allclose(plain.X, scaled.X, atol=1e-6)
