@@ -167,3 +167,17 @@ def take_step(X, z, T, free, block_index, block_starts, rule_min):
             F = max(F, abs(dX[block_index[k]]))
         term = min(term, F) if rule_min else max(term, F)
     return X_new, term
+
+
+@jit
+def sample_plan(pos, vel, u, q, tau):
+    """:meth:`nmpc.plan.Plan.sample` within interval ``q``, ``tau`` after its start:
+    ``pos[q] + vel[q] tau + 0.5 u[q] tau^2``, ``vel[q] + u[q] tau``, ``u[q]``."""
+    n = pos.shape[1]
+    p, v, a = np.empty(n), np.empty(n), np.empty(n)
+    for c in range(n):
+        ac = u[q, c]
+        p[c] = pos[q, c] + vel[q, c] * tau + 0.5 * ac * tau * tau
+        v[c] = vel[q, c] + ac * tau
+        a[c] = ac
+    return p, v, a

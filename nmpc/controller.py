@@ -182,7 +182,7 @@ class NMPC:
     def _solve_one(self, state: IPFState, gs: GaitState, t: float) -> Plan:
         if not isinstance(state, IPFState):
             raise InvalidStateError(f"state must be an IPFState, got {type(state).__name__}")
-        if not np.all(np.isfinite(gs.support)):
+        if not np.isfinite(gs.support).all():
             raise InvalidStateError(f"gait state field 'support' is not finite: {gs.support.tolist()}")
         start = _time.perf_counter()
         if not self.config.strategies.hip:  # no upper-body rotation: the flywheel is at rest

@@ -39,7 +39,7 @@ class IPFState:
             value = np.asarray(getattr(self, name), dtype=float)
             if value.shape != (size,):
                 raise InvalidStateError(f"state field {name!r} has shape {value.shape}, expected ({size},)")
-            if not np.all(np.isfinite(value)):
+            if not np.isfinite(value).all():
                 raise InvalidStateError(f"state field {name!r} is not finite: {value.tolist()}")
             object.__setattr__(self, name, value)
 

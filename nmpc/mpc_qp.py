@@ -165,7 +165,7 @@ def solve_qp(qp: qpsolvers.Problem, backend: str) -> tuple[np.ndarray | None, st
     try:
         if backend == "daqp":
             x = _solve_daqp(qp)
-            if x is None or not np.all(np.isfinite(x)):
+            if x is None or not np.isfinite(x).all():
                 return None, "infeasible or failed"
             return x, "solved"
         if backend in _SPARSE_ONLY:

@@ -8,6 +8,7 @@ from functools import cached_property
 
 import numpy as np
 
+from .compiled import sample_plan
 from .model import IPFState
 from .mpc_problem import DecisionLayout
 
@@ -88,8 +89,7 @@ class Plan:
     def _interval_starts(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Positions and velocities of the 5 channels at the start of each interval, and the inputs."""
         u = self.inputs
-        x0 = np.array([self.state.channel(c)[0] for c in range(5)])
-        v0 = np.array([self.state.channel(c)[1] for c in range(5)])
+        x0, v0 = self.state.channels()
         vel = v0 + np.vstack([np.zeros((1, 5)), np.cumsum(u, axis=0)[:-1]]) * self.dt
         incr = vel * self.dt + 0.5 * u * self.dt * self.dt
         pos = x0 + np.vstack([np.zeros((1, 5)), np.cumsum(incr, axis=0)[:-1]])
@@ -102,6 +102,4 @@ class Plan:
         """
         pos, vel, u = self._interval_starts
         q = self.interval(elapsed)
-        tau = elapsed - q * self.dt
-        a = u[q]
-        return pos[q] + vel[q] * tau + 0.5 * a * tau * tau, vel[q] + a * tau, a
+        return sample_plan(pos, vel, u, q, elapsed - q * self.dt)

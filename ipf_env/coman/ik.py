@@ -17,6 +17,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from numba import njit
 
 
 def rot_x(a: float) -> np.ndarray:
@@ -79,6 +80,29 @@ def leg_ik(p_ankle_pelvis: np.ndarray, R_foot_pelvis: np.ndarray | None, hip: np
     q2 = math.asin(min(max(-N[1, 2], -1.0), 1.0))
     q1 = math.atan2(N[0, 2], N[2, 2])
     q3 = math.atan2(N[1, 0], N[1, 1])
+    return np.array([q1, q2, q3, q4, q5, q6]), reachable
+
+
+@njit(cache=True)
+def level_leg_ik(p_ankle_pelvis: np.ndarray, hip: np.ndarray, L1: float, L2: float) -> tuple[np.ndarray, bool]:
+    """:func:`leg_ik` for a level foot under a level pelvis (``R_foot_pelvis`` None), compiled:
+    the same operations, so the same angles bit for bit (the whole-body IK runs it every IK
+    period for both legs)."""
+    r = hip - p_ankle_pelvis
+    d2 = np.dot(r, r)
+    cos_k = (d2 - L1 * L1 - L2 * L2) / (2.0 * L1 * L2)
+    reachable = -1.0 <= cos_k <= 1.0
+    cos_k = min(max(cos_k, -1.0), 1.0)
+    q4 = math.acos(cos_k)
+    wx = -L1 * math.sin(q4)
+    wz = L1 * math.cos(q4) + L2
+    q5 = math.asin(min(max(r[1] / wz, -1.0), 1.0))
+    c5 = math.cos(q5)
+    q6 = (math.atan2(wx, c5 * wz) - math.atan2(r[0], r[2]) + math.pi) % (2.0 * math.pi) - math.pi  # _wrap
+    c4, s4, s5, c6, s6 = math.cos(q4), math.sin(q4), math.sin(q5), math.cos(q6), math.sin(q6)
+    q1 = math.atan2(-c6 * s4 - s6 * c5 * c4, c6 * c5 * c4 - s6 * s4)
+    q2 = math.asin(min(max(-s5 * c4, -1.0), 1.0))
+    q3 = math.atan2(s5 * s4, c5)
     return np.array([q1, q2, q3, q4, q5, q6]), reachable
 
 

@@ -325,6 +325,23 @@ def assemble(P, q, A, lower, upper, T, t, P0, lower0, upper0, rows_at,
             upper[act_dof[i]] = hi_q[i]
 
 
+@jit
+def actuator_commands(tau, limits, qpos, qvel, act_qpos, act_dof, qdd, kp, kd, tick_times, held, ctrl):
+    """The actuator commands of the ticks until the next solve (``QPTracker``): the QP's torques
+    clipped to ``limits`` (``np.clip``), then ``ctrl(t) = c0 + t (c1 + t c2)`` with
+    ``c0 = tau + K_p q_0 + K_d qd_0``, ``c1 = K_p qd_0 + K_d qdd``, ``c2 = 0.5 K_p qdd`` (the
+    actuators subtract ``K_p q + K_d qd``). ``held`` receives the clipped torques."""
+    for i in range(len(tau)):
+        held[i] = min(max(tau[i], limits[i, 0]), limits[i, 1])
+        q0, qd0 = qpos[act_qpos[i]], qvel[act_dof[i]]
+        c0 = held[i] + kp[i] * q0 + kd[i] * qd0
+        c1 = kp[i] * qd0 + kd[i] * qdd[i]
+        c2 = 0.5 * kp[i] * qdd[i]
+        for k in range(len(tick_times)):
+            t = tick_times[k]
+            ctrl[k, i] = c0 + t * (c1 + t * c2)
+
+
 def parameters(config, mass: float, gravity: float) -> np.ndarray:
     """:func:`assemble`'s parameter vector from a :class:`~ipf_env.coman.wbc.WBCConfig`."""
     values = {"mass": mass, "gravity": gravity}

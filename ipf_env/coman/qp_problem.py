@@ -137,4 +137,4 @@ class WholeBodyProblem:
             ub = np.where(self.upper[:n] < INF, self.upper[:n], np.inf)
             x = solve_qp(self.P, self.q, G[keep], h[keep], self.A[eq] if eq.any() else None,
                          self.upper[n:][eq] if eq.any() else None, lb=lb, ub=ub, solver=solver)
-        return x if x is not None and np.all(np.isfinite(x)) else None
+        return x if x is not None and np.isfinite(x).all() else None

@@ -221,7 +221,7 @@ class ComanSimulation:
         tracker = self.tracking_controller
         tracker.begin(q_prev, q_next, n)
         root = self.ix.root_body
-        pushed = bool(np.any(force))
+        pushed = bool(force.any())
         if pushed:
             d.xfrc_applied[root, :3] = force
         record = self.recording and self.plan is not None

@@ -21,6 +21,7 @@ from typing import TYPE_CHECKING, Protocol
 import numpy as np
 
 from ipf_env.coman.model import OTHER
+from ipf_env.coman.qp_pieces import actuator_commands
 from ipf_env.coman.wbc import WholeBodyQP
 from ipf_env.scenarios.protocol import ticks
 from nmpc.exceptions import ConfigError
@@ -119,17 +120,17 @@ class QPTracker:
             bits[sim.ix.foot_geoms[side]] = bit
         self._geom_bits = bits.tolist()  # a list: a per-tick loop over the few contacts beats NumPy here
         self._feet_down = -1
-        self._coef = np.zeros((3, m.nu))  # ctrl(t) = c0 + c1 t + c2 t^2 after a solve
-        self._tick_times = (np.arange(self.period_ticks) * sim.h)[:, None]
-        self._ctrl = np.zeros((self.period_ticks, m.nu))  # ctrl of each tick until the next solve
+        self._tick_times = np.arange(self.period_ticks) * sim.h
+        # ctrl of each tick until the next solve, c0 + c1 t + c2 t^2 (qp_pieces.actuator_commands)
+        self._ctrl = np.zeros((self.period_ticks, m.nu))
         self._tau = np.zeros(m.nu)
+        self._no_qdd = np.zeros(m.nu)
         self._solved_at = 0
 
     def reset(self) -> None:
         self.sim.data.ctrl[:] = 0.0
         self._feet_down = -1
         self._solved_at = 0
-        self._coef[:] = 0.0
         self._ctrl[:] = 0.0
         self._tau[:] = 0.0
         self.qp.reset()
@@ -173,22 +174,12 @@ class QPTracker:
             cop = np.array([plan.cop[k, 0], plan.cop[k, 1], sim.support[2]])
         tau = self.qp.torques(d, stance, swing, pos, vel, acc, sim.ankle_target[swing], sim.ik_ticks * sim.h,
                               sim.tracker.q_target, touching, cop)
-        ad, aq = self.qp.act_dof, self.qp.act_qpos
         if tau is None:
-            tau, qdd = self._tau, np.zeros(len(ad))
+            tau, qdd = self._tau.copy(), self._no_qdd
         else:
-            qdd = self.qp.last_qdd[ad]
-        lim = sim.model.actuator_forcerange
-        self._tau = np.clip(tau, lim[:, 0], lim[:, 1])
-        q0, qd0 = d.qpos[aq], d.qvel[ad]
-        kp, kd = self.kp, self.kd
-        c = self._coef
-        c[0] = self._tau + kp * q0 + kd * qd0
-        c[1] = kp * qd0 + kd * qdd
-        c[2] = 0.5 * kp * qdd
-        # the commands of the ticks until the next solve, c0 + c1 t + c2 t^2
-        t = self._tick_times
-        np.add(c[0], t * (c[1] + t * c[2]), out=self._ctrl)
+            qdd = self.qp.last_qdd[self.qp.act_dof]
+        actuator_commands(tau, sim.model.actuator_forcerange, d.qpos, d.qvel, self.qp.act_qpos, self.qp.act_dof,
+                          qdd, self.kp, self.kd, self._tick_times, self._tau, self._ctrl)
 
     def contact_point(self, side: str) -> np.ndarray | None:
         return self.qp.contact_point(self.sim.data, side) if self.qp.point_feet else None

@@ -25,7 +25,7 @@ import mujoco
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
-from ipf_env.coman.ik import leg_ik, roll_pitch, waist_angles  # noqa: F401 (roll_pitch re-exported)
+from ipf_env.coman.ik import level_leg_ik, roll_pitch, waist_angles  # noqa: F401 (roll_pitch re-exported)
 from ipf_env.coman.model import ComanIndex
 from ipf_env.coman.wbc import WBCConfig
 
@@ -198,7 +198,7 @@ class WholeBodyTracker:
         q[ix.qpos_waist] = waist_angles(float(torso_angles[0]), float(torso_angles[1]), ix.waist_lat_axis)
         ok = True  # pelvis and feet level: the identity fast path of leg_ik
         for side in ("L", "R"):
-            sol, reach = leg_ik(ankles[side] - pelvis, None, ix.hip_offset[side], ix.thigh, ix.shank)
+            sol, reach = level_leg_ik(ankles[side] - pelvis, ix.hip_offset[side], ix.thigh, ix.shank)
             q[ix.qpos_leg[side]] = sol
             ok &= reach
         self.reachable = ok

@@ -6,7 +6,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from ipf_env.coman.ik import leg_ik, waist_angles
+from ipf_env.coman.ik import leg_ik, level_leg_ik, waist_angles
 from ipf_env.coman.model import index_model, scene_path
 from ipf_env.coman.tracking import quintic_step, swing_height
 
@@ -82,3 +82,14 @@ def test_level_fast_path_matches_general_ik(coman, rng):
         a, _ = leg_ik(p, None, ix.hip_offset["L"], ix.thigh, ix.shank)
         b, _ = leg_ik(p, np.eye(3), ix.hip_offset["L"], ix.thigh, ix.shank)
         np.testing.assert_allclose(a, b, atol=1e-12)
+
+
+def test_compiled_level_ik_is_the_python_fast_path_bit_for_bit(coman, rng):
+    """level_leg_ik (Numba, what the whole-body IK calls) gives leg_ik's level-foot angles exactly,
+    reachable or not."""
+    _, _, ix = coman
+    for _ in range(300):
+        p = np.array([rng.uniform(-0.3, 0.3), 0.0726 + rng.uniform(-0.2, 0.2), -rng.uniform(0.1, 0.6)])
+        a, ra = leg_ik(p, None, ix.hip_offset["R"], ix.thigh, ix.shank)
+        b, rb = level_leg_ik(p, ix.hip_offset["R"], ix.thigh, ix.shank)
+        assert np.array_equal(a, b) and ra == rb
