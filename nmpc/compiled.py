@@ -181,3 +181,24 @@ def sample_plan(pos, vel, u, q, tau):
         v[c] = vel[q, c] + ac * tau
         a[c] = ac
     return p, v, a
+
+
+@jit
+def cost_hessian_blocks(n_total, n_h, n_f, channel_weights, PtP, VtV, foothold_weights, slack_start, slack_weight):
+    """:func:`nmpc.mpc_problem.cost_hessian`: per channel ``c`` (rows ``c n_h ..``) the block
+    ``alpha_c PtP + beta_c VtV + gamma_c I`` (``channel_weights[c] = alpha, beta, gamma``), the
+    foothold x and y blocks ``delta I`` after the five channels, ``lambda_xi I`` on the slacks."""
+    H = np.zeros((n_total, n_total))
+    for c in range(5):
+        a, b, g = channel_weights[c, 0], channel_weights[c, 1], channel_weights[c, 2]
+        o = c * n_h
+        for i in range(n_h):
+            for j in range(n_h):
+                H[o + i, o + j] = a * PtP[i, j] + b * VtV[i, j] + g * (1.0 if i == j else 0.0)
+    for axis in range(2):
+        o = 5 * n_h + axis * n_f
+        for i in range(n_f):
+            H[o + i, o + i] = foothold_weights[axis] * 1.0
+    for i in range(4):
+        H[slack_start + i, slack_start + i] = slack_weight * 1.0
+    return H

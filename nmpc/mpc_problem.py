@@ -29,6 +29,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .compiled import cost_hessian_blocks
 from .config import NMPCConfig
 from .cop_constraints import CopConstraints
 from .gait import GaitConfig, GaitState, dcm_offset_bounds_x, dcm_offset_bounds_y, n_future_footholds
@@ -76,6 +77,8 @@ class ProblemStructure:
     # the state term of each linear row (lin_state_x against its channel), as a gather
     lin_has_state: np.ndarray = field(init=False)
     lin_state_channel: np.ndarray = field(init=False)
+    # what consumers derive from the structure alone (e.g. the QP builders' index), by name
+    cache: dict = field(init=False, default_factory=dict, compare=False, repr=False)
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "lin_has_state", self.lin_channel >= 0)
@@ -247,19 +250,12 @@ def cost_hessian(config: NMPCConfig, layout: DecisionLayout, pred: PredictionMat
     get none here.
     """
     w = config.weights
-    H = np.zeros((layout.n_total, layout.n_total))
-    PtP = pred.P_pu.T @ pred.P_pu
-    VtV = pred.P_vu.T @ pred.P_vu
-    eye = np.eye(layout.n_h)
-    for c, name in enumerate(("cx", "cy", "cz", "theta_r", "theta_p")):
-        s = layout.acc(c)
-        H[s, s] = getattr(w, f"alpha_{name}") * PtP + getattr(w, f"beta_{name}") * VtV + getattr(w, f"gamma_{name}") * eye
-    for axis, weight in ((0, w.delta_dx), (1, w.delta_dy)):
-        s = layout.foothold(axis)
-        H[s, s] = weight * np.eye(layout.n_f)
-    s = layout.slack
-    H[s, s] = w.lambda_xi * np.eye(4)
-    return H
+    names = ("cx", "cy", "cz", "theta_r", "theta_p")
+    channel = np.array([[getattr(w, f"{k}_{name}") for k in ("alpha", "beta", "gamma")] for name in names])
+    PtP, VtV = pred.gram
+    assert layout.acc(4).stop == layout.foothold(0).start and layout.foothold(1).start == layout.foothold(0).stop
+    return cost_hessian_blocks(layout.n_total, layout.n_h, layout.n_f, channel, PtP, VtV,
+                               np.array([w.delta_dx, w.delta_dy]), layout.slack.start, w.lambda_xi)
 
 
 @dataclass

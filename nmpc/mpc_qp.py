@@ -31,7 +31,7 @@ from ctypes import c_int
 import daqp
 import numpy as np
 import qpsolvers
-from scipy.linalg import solve_triangular
+from scipy.linalg.lapack import dtrtrs
 
 from .compiled import build_scaled_qp, take_step
 from .exceptions import ConfigError
@@ -43,27 +43,48 @@ _OPEN_BOUND = 1.0e2
 _SPARSE_ONLY = frozenset(qpsolvers.sparse_solvers) - frozenset(qpsolvers.dense_solvers)
 
 
+class _QPIndex:
+    """The parts of a :class:`QPBuilder` that depend on the problem structure alone."""
+
+    def __init__(self, structure: ProblemStructure) -> None:
+        lay = structure.layout
+        lb, ub = structure.acc_lb, structure.acc_ub
+        self.fixed = fixed = structure.pinned.copy()
+        self.free = free = np.nonzero(~fixed)[0]
+        self.free_square = np.ix_(free, free)
+        self.A_free = structure.A_lin[:, free]
+        self.identity = np.eye(len(free))  # read only
+        self.blocks = tuple(b for b in lay.blocks if not fixed[b].all())
+        # eq. 12's blocks as one index and the start of each block in it (one reduction per iterate)
+        self.block_index = np.concatenate([np.arange(b.start, b.stop) for b in self.blocks])
+        self.block_starts = np.cumsum([0] + [b.stop - b.start for b in self.blocks[:-1]])
+        # bound rows that can bind (scaled QP): the structural bounds within the open-bound
+        # limit, plus the landing-point bounds of the first foothold, which are set per tick
+        is_d1 = np.zeros(len(lb), bool)
+        is_d1[[lay.foothold(0).start, lay.foothold(1).start]] = True
+        self.keep_lo = (lb[free] > -_OPEN_BOUND) | is_d1[free]
+        self.keep_hi = (ub[free] < _OPEN_BOUND) | is_d1[free]
+        self.lo_idx = free[self.keep_lo]
+        self.hi_idx = free[self.keep_hi]
+
+
 class QPBuilder:
     """Builds the SQP's QPs for one problem structure and weight set (cached by the controller)."""
 
     def __init__(self, structure: ProblemStructure, H: np.ndarray, scale: bool = True) -> None:
-        lay = structure.layout
-        lb, ub = structure.acc_lb, structure.acc_ub
-        fixed = structure.pinned.copy()
-        self.fixed = fixed
-        self.free = np.nonzero(~fixed)[0]
+        ix = structure.cache.get("qp_index")
+        if ix is None:  # what depends on the structure alone, once per structure (not per weight set)
+            ix = structure.cache["qp_index"] = _QPIndex(structure)
+        self.fixed, self.free, self.blocks = ix.fixed, ix.free, ix.blocks
+        self._block_index, self._block_starts = ix.block_index, ix.block_starts
         self.scale = scale
-        self.blocks = tuple(b for b in lay.blocks if not fixed[b].all())
-        # eq. 12's blocks as one index and the start of each block in it (one reduction per iterate)
-        self._block_index = np.concatenate([np.arange(b.start, b.stop) for b in self.blocks])
-        self._block_starts = np.cumsum([0] + [b.stop - b.start for b in self.blocks[:-1]])
         free = self.free
         n = len(free)
-        Hf = H[np.ix_(free, free)]
-        A = structure.A_lin[:, free]
+        Hf = H[ix.free_square]
+        A = ix.A_free
         self._A = structure.A_lin
         self._nq = structure.cop_sign.shape[0]
-        self._identity = np.eye(n)
+        self._identity = ix.identity
         if not scale:
             self.T = None
             self.P = Hf
@@ -74,17 +95,16 @@ class QPBuilder:
             return
         D = 1.0 / np.sqrt(np.maximum(np.diag(Hf), 1e-300))
         R = np.linalg.cholesky(D[:, None] * Hf * D[None, :]).T  # D H D = R^T R
-        T = D[:, None] * solve_triangular(R, np.eye(n), lower=False)  # dX_free = T w
+        # dX_free = T w, T = D R^-1: LAPACK's trtrs as scipy.linalg.solve_triangular calls it (R is
+        # Fortran-ordered), without its input validation
+        R_inv, info = dtrtrs(R, ix.identity, lower=0, trans=0, unitdiag=0)
+        if info != 0:
+            raise np.linalg.LinAlgError(f"the scaled cost Hessian's Cholesky factor is singular (trtrs info {info})")
+        T = D[:, None] * R_inv
         self.T = T
-        self.P = np.eye(n)
-        # bound rows that can bind: the structural bounds within the open-bound limit, plus
-        # the landing-point bounds of the first foothold, which are set per tick
-        is_d1 = np.zeros(len(lb), bool)
-        is_d1[[lay.foothold(0).start, lay.foothold(1).start]] = True
-        keep_lo = (lb[free] > -_OPEN_BOUND) | is_d1[free]
-        keep_hi = (ub[free] < _OPEN_BOUND) | is_d1[free]
-        self._lo_idx = free[keep_lo]
-        self._hi_idx = free[keep_hi]
+        self.P = ix.identity
+        keep_lo, keep_hi = ix.keep_lo, ix.keep_hi
+        self._lo_idx, self._hi_idx = ix.lo_idx, ix.hi_idx
         rows_lo = -T[keep_lo]
         rows_hi = T[keep_hi]
         self._lo_norm = np.linalg.norm(rows_lo, axis=1)

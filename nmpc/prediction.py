@@ -15,6 +15,7 @@ the CoP and DCM constraints need.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -45,6 +46,14 @@ class PredictionMatrices:
         for a in (P_ps, P_pu, P_vs, P_vu, S_ps, S_pu):
             a.setflags(write=False)
         return cls(dt, n, P_ps, P_pu, P_vs, P_vu, S_ps, S_pu)
+
+    @cached_property
+    def gram(self) -> tuple[np.ndarray, np.ndarray]:
+        """``P_pu^T P_pu`` and ``P_vu^T P_vu``, the input parts of the cost Hessian (read-only)."""
+        PtP, VtV = self.P_pu.T @ self.P_pu, self.P_vu.T @ self.P_vu
+        PtP.setflags(write=False)
+        VtV.setflags(write=False)
+        return PtP, VtV
 
     def rows_at_time(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """Position and velocity at time ``t`` in ``[0, n dt]`` as linear maps.

@@ -88,3 +88,25 @@ def test_unscaled_sqp_reaches_the_scaled_solution(pushed_problem):
     plain = solve_sqp(p, X0, QPBuilder(p.structure, p.H, scale=False), 30, 1e-10, "max", "daqp")
     assert scaled.status == plain.status == "converged"
     np.testing.assert_allclose(plain.X, scaled.X, atol=1e-6)
+
+
+def test_cost_hessian_kernel_is_the_numpy_expression(finite_config, walking_gait):
+    """H of eq. 4 from the compiled blocks equals the per-channel NumPy sum, bit for bit, for
+    Table II and for rescaled weights."""
+    from nmpc.mpc_problem import cost_hessian
+
+    ctl, _ = problem_at(finite_config, walking_gait)
+    lay, pred = ctl.layout, ctl.pred
+    for cfg in (finite_config, finite_config.with_weights(finite_config.weights.scaled({"alpha_cx": 3.7,
+                                                                                         "lambda_xi": 0.01}))):
+        w = cfg.weights
+        ref = np.zeros((lay.n_total, lay.n_total))
+        PtP, VtV = pred.P_pu.T @ pred.P_pu, pred.P_vu.T @ pred.P_vu
+        for c, name in enumerate(("cx", "cy", "cz", "theta_r", "theta_p")):
+            s = lay.acc(c)
+            ref[s, s] = (getattr(w, f"alpha_{name}") * PtP + getattr(w, f"beta_{name}") * VtV
+                         + getattr(w, f"gamma_{name}") * np.eye(lay.n_h))
+        for axis, weight in ((0, w.delta_dx), (1, w.delta_dy)):
+            ref[lay.foothold(axis), lay.foothold(axis)] = weight * np.eye(lay.n_f)
+        ref[lay.slack, lay.slack] = w.lambda_xi * np.eye(4)
+        assert np.array_equal(cost_hessian(cfg, lay, pred), ref)
