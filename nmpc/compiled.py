@@ -202,3 +202,104 @@ def cost_hessian_blocks(n_total, n_h, n_f, channel_weights, PtP, VtV, foothold_w
     for i in range(4):
         H[slack_start + i, slack_start + i] = slack_weight * 1.0
     return H
+
+
+@jit
+def problem_vectors(xhat, com_ref, P_ps, P_pu, P_vs, P_vu, S_ps, alpha, beta, n_total, fh_x, fh_y, delta_x, delta_y,
+                    lin_state_x, lin_has_state, lin_state_channel, lin_bounds, height_rows, e_start, support,
+                    cop_x, cop_y, gravity):
+    """The state-dependent vectors of :func:`nmpc.mpc_problem.build_problem`, as its NumPy lines:
+
+    * cost gradient ``g``: ``P_pu^T (alpha (P_ps xhat - R)) + P_vu^T (beta P_vs xhat)`` per channel
+      (``R`` the CoM reference, zero for the angles), ``-delta d_ref`` on the footholds;
+    * linear rows' bounds ``lo, hi``: structural bounds minus each row's state term, the height
+      rows shifted by the height reference (the step rows are shifted by the caller);
+    * CoP constants ``l0, b0, c0`` of eq. 17 (``cop_x, cop_y`` = (low, high) of the CoP box).
+    """
+    n_h = P_ps.shape[0]
+    R = np.zeros((n_h, 5))
+    for i in range(n_h):
+        for c in range(3):
+            R[i, c] = com_ref[i, c]
+    pos_free = np.dot(P_ps, xhat)
+    vel_free = np.dot(P_vs, xhat)
+    a_term = np.empty((n_h, 5))
+    b_term = np.empty((n_h, 5))
+    for i in range(n_h):
+        for c in range(5):
+            a_term[i, c] = alpha[c] * (pos_free[i, c] - R[i, c])
+            b_term[i, c] = beta[c] * vel_free[i, c]
+    g_acc = np.dot(P_pu.T, a_term) + np.dot(P_vu.T, b_term)
+    g = np.zeros(n_total)
+    for c in range(5):
+        for i in range(n_h):
+            g[c * n_h + i] = g_acc[i, c]
+    n_f = len(fh_x)
+    for j in range(n_f):
+        g[5 * n_h + j] = -delta_x * fh_x[j]
+        g[5 * n_h + n_f + j] = -delta_y * fh_y[j]
+    n_lin = lin_bounds.shape[0]
+    lo = np.empty(n_lin)
+    hi = np.empty(n_lin)
+    for i in range(n_lin):
+        s = 0.0
+        if lin_has_state[i]:
+            ch = lin_state_channel[i]
+            s = lin_state_x[i, 0] * xhat[0, ch] + lin_state_x[i, 1] * xhat[1, ch]
+        lo[i] = lin_bounds[i, 0] - s
+        hi[i] = lin_bounds[i, 1] - s
+    for k in range(len(height_rows)):
+        lo[height_rows[k]] += com_ref[k, 2]
+        hi[height_rows[k]] += com_ref[k, 2]
+    cx0 = np.dot(S_ps, xhat[:, 0].copy())
+    cy0 = np.dot(S_ps, xhat[:, 1].copy())
+    cz0 = np.dot(S_ps, xhat[:, 2].copy())
+    l0 = np.empty(4 * n_h)
+    c0 = np.empty(4 * n_h)
+    b0 = np.full(4 * n_h, gravity)
+    for i in range(n_h):
+        lx = cx0[i] - e_start[i] * support[0]
+        ly = cy0[i] - e_start[i] * support[1]
+        l0[i] = lx - cop_x[1]
+        l0[n_h + i] = lx - cop_x[0]
+        l0[2 * n_h + i] = ly - cop_y[1]
+        l0[3 * n_h + i] = ly - cop_y[0]
+        cz = cz0[i] - e_start[i] * support[2]
+        for k in range(4):
+            c0[k * n_h + i] = cz
+    return g, lo, hi, l0, b0, c0
+
+
+@jit
+def plan_arrays(X, xhat, n_h, n_f, P_ps, P_pu, P_vs, P_vu, S_ps, S_pu, e_start, E_start, support, mass, gravity,
+                inertia_x, inertia_y, dcm_ps, dcm_pu, dcm_vs, dcm_vu, omega, H, g):
+    """What :meth:`nmpc.controller.NMPC._make_plan` derives from the solution ``X``, as its NumPy
+    lines: positions and velocities at the interval ends and starts, footholds, the support at
+    each interval start, the CoP of eq. 1 per interval, the DCM offset at the end of the step
+    and the cost ``0.5 X^T H X + g^T X``."""
+    U = X[: 5 * n_h].reshape(5, n_h).T
+    pos = np.dot(P_ps, xhat) + np.dot(P_pu, U)
+    vel = np.dot(P_vs, xhat) + np.dot(P_vu, U)
+    start_pos = np.dot(S_ps, xhat) + np.dot(S_pu, U)
+    footholds = np.empty((n_f, 3))
+    for a in range(3):
+        for j in range(n_f):
+            footholds[j, a] = X[5 * n_h + a * n_f + j]
+    EF = np.dot(E_start, footholds)
+    cop_support = np.empty((n_h, 3))
+    cop = np.empty((n_h, 2))
+    for i in range(n_h):
+        for a in range(3):
+            cop_support[i, a] = e_start[i] * support[a] + EF[i, a]
+        # eq. 1 (model.cop_from_motion)
+        gz = gravity + U[i, 2]
+        h = start_pos[i, 2] - cop_support[i, 2]
+        cop[i, 0] = start_pos[i, 0] - h / gz * U[i, 0] - inertia_y * U[i, 4] / (mass * gz)
+        cop[i, 1] = start_pos[i, 1] - h / gz * U[i, 1] + inertia_x * U[i, 3] / (mass * gz)
+    a_s = dcm_ps + dcm_vs / omega
+    a_u = dcm_pu + dcm_vu / omega
+    dcm = np.empty(2)
+    for a in range(2):
+        dcm[a] = np.dot(a_s, xhat[:, a].copy()) + np.dot(a_u, U[:, a].copy()) - footholds[0, a]
+    cost = np.dot(np.dot(0.5 * X, H), X) + np.dot(g, X)  # 0.5 * X @ H @ X + g @ X, left to right
+    return U, pos, vel, footholds, cop_support, cop, dcm, cost

@@ -8,10 +8,11 @@ import time as _time
 
 import numpy as np
 
+from .compiled import plan_arrays
 from .config import NMPCConfig
 from .exceptions import ConfigError, InvalidStateError
 from .gait import GaitConfig, GaitState, dcm_offset_bounds_x, dcm_offset_bounds_y, gait_state, n_future_footholds
-from .model import IPFState, cop_from_motion
+from .model import IPFState
 from .mpc_problem import DecisionLayout, MPCProblem, ProblemStructure, build_problem, build_structure, cost_hessian
 from .mpc_qp import QPBuilder, check_backend
 from .plan import Plan
@@ -235,21 +236,12 @@ class NMPC:
         pred = self.pred
         st = problem.structure
         state = problem.state
-        xhat = state.channels()
-        U = X[: 5 * lay.n_h].reshape(5, lay.n_h).T  # (N_h, 5)
-        pos = pred.P_ps @ xhat + pred.P_pu @ U
-        vel = pred.P_vs @ xhat + pred.P_vu @ U
-        start_pos = pred.S_ps @ xhat + pred.S_pu @ U
-        footholds = np.column_stack([X[lay.foothold(a)] for a in range(3)])
-        support = problem.gait_state.support
-        cop_support = st.e_start[:, None] * support[None, :] + st.E_start @ footholds
         m = self.config.model
-        cop = cop_from_motion(start_pos[:, :3], U[:, :3], U[:, 3:], cop_support[:, 2], m.mass, m.gravity,
-                              (m.inertia_x, m.inertia_y))
         ps, pu, vs, vu = st.dcm_rows
-        dcm = np.array([
-            (ps + vs / m.omega) @ xhat[:, a] + (pu + vu / m.omega) @ U[:, a] - footholds[0, a] for a in (0, 1)
-        ])
+        U, pos, vel, footholds, cop_support, cop, dcm, cost = plan_arrays(
+            X, state.channels(), lay.n_h, lay.n_f, pred.P_ps, pred.P_pu, pred.P_vs, pred.P_vu, pred.S_ps, pred.S_pu,
+            st.e_start, st.E_start, problem.gait_state.support, m.mass, m.gravity, m.inertia_x, m.inertia_y,
+            ps, pu, vs, vu, m.omega, problem.H, problem.g)
         return Plan(
             time=t, step_index=problem.gait_state.step_index, state=state, X=X, layout=lay,
             dt=self.config.horizon.dt, com_pos=pos[:, :3], com_vel=vel[:, :3], com_acc=U[:, :3],
@@ -258,5 +250,5 @@ class NMPC:
             com_ref=problem.com_ref, foothold_refs=problem.foothold_refs,
             time_remaining=problem.gait_state.time_remaining, sqp_iterations=iterations,
             termination=termination, qp_status=status, qp_failures=failures, fallback=fallback,
-            solve_time_ms=elapsed_ms, cost=problem.cost(X),
+            solve_time_ms=elapsed_ms, cost=float(cost),
         )

@@ -29,7 +29,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .compiled import cost_hessian_blocks
+from .compiled import cost_hessian_blocks, problem_vectors
 from .config import NMPCConfig
 from .cop_constraints import CopConstraints
 from .gait import GaitConfig, GaitState, dcm_offset_bounds_x, dcm_offset_bounds_y, n_future_footholds
@@ -308,6 +308,11 @@ def _intersect(a: tuple[float, float], b: tuple[float, float]) -> tuple[float, f
     return p, p
 
 
+def _channel_weights(w, kind: str) -> np.ndarray:
+    """``alpha`` or ``beta`` of the five channels (c_x, c_y, c_z, theta_r, theta_p)."""
+    return np.array([getattr(w, f"{kind}_{c}") for c in ("cx", "cy", "cz", "theta_r", "theta_p")])
+
+
 def build_problem(config: NMPCConfig, gait: GaitConfig, structure: ProblemStructure, H: np.ndarray,
                   pred: PredictionMatrices, state: IPFState, gait_state: GaitState,
                   planned_footholds: np.ndarray | None, previous_landing: np.ndarray | None,
@@ -348,29 +353,17 @@ def build_problem(config: NMPCConfig, gait: GaitConfig, structure: ProblemStruct
     steps_end = np.minimum(structure.steps_end, n_f + 1)
     z_ref = gs.com_height_refs[steps_end] + heights[steps_end]
     com_ref = np.column_stack([xy_ref, z_ref])
-    R = np.zeros((n_h, 5))
-    R[:, :3] = com_ref
-
-    # ---- cost gradient -------------------------------------------------------------------
-    alpha = np.array([w.alpha_cx, w.alpha_cy, w.alpha_cz, w.alpha_theta_r, w.alpha_theta_p])
-    beta = np.array([w.beta_cx, w.beta_cy, w.beta_cz, w.beta_theta_r, w.beta_theta_p])
-    pos_free = pred.P_ps @ xhat  # (N_h, 5)
-    vel_free = pred.P_vs @ xhat
-    g_acc = pred.P_pu.T @ (alpha * (pos_free - R)) + pred.P_vu.T @ (beta * vel_free)
-    g = np.zeros(lay.n_total)
-    g[: 5 * n_h] = g_acc.T.reshape(-1)
     fh_ref = refs[:n_f]
-    g[lay.foothold(0)] = -w.delta_dx * fh_ref[:, 0]
-    g[lay.foothold(1)] = -w.delta_dy * fh_ref[:, 1]
-
-    # ---- linear constraint bounds -------------------------------------------------------------
-    state_term = np.where(structure.lin_has_state,
-                          np.einsum("ij,ji->i", structure.lin_state_x, xhat[:, structure.lin_state_channel]), 0.0)
-    lo = structure.lin_bounds[:, 0] - state_term
-    hi = structure.lin_bounds[:, 1] - state_term
     rows = structure.rows
-    lo[rows["height"]] += z_ref  # height band around the reference
-    hi[rows["height"]] += z_ref
+    cop_cfg = config.cop
+    # the cost gradient, the linear rows' bounds (height band around its reference) and the CoP
+    # constants of eq. 17, compiled (nmpc/compiled.py: the NumPy expressions, bit for bit)
+    g, lo, hi, l0, b0, c0 = problem_vectors(
+        xhat, com_ref, pred.P_ps, pred.P_pu, pred.P_vs, pred.P_vu, pred.S_ps, _channel_weights(w, "alpha"),
+        _channel_weights(w, "beta"), lay.n_total, fh_ref[:, 0].copy(), fh_ref[:, 1].copy(), w.delta_dx, w.delta_dy,
+        structure.lin_state_x, structure.lin_has_state, structure.lin_state_channel, structure.lin_bounds,
+        np.arange(rows["height"].start, rows["height"].stop), structure.e_start, support,
+        np.array(cop_cfg.x.as_tuple()), np.array(cop_cfg.y.as_tuple()), g0)
     i_sx = rows["step_x"].start
     lo[i_sx] += support[0]  # first foothold relative to the support
     hi[i_sx] += support[0]
@@ -405,19 +398,7 @@ def build_problem(config: NMPCConfig, gait: GaitConfig, structure: ProblemStruct
             lo_r, hi_r = _intersect((c - reach, c + reach), ranges[axis])
             lb[k], ub[k] = _intersect((lo_r, hi_r), (lb[k], ub[k]))
 
-    # ---- CoP constraints: constants -----------------------------------------------------
-    cop_cfg = config.cop
-    S_ps = pred.S_ps
-    cx0 = S_ps @ xhat[:, 0]
-    cy0 = S_ps @ xhat[:, 1]
-    cz0 = S_ps @ xhat[:, 2]
-    es = structure.e_start
-    lx = cx0 - es * support[0]
-    ly = cy0 - es * support[1]
-    l0 = np.concatenate([lx - cop_cfg.x.high, lx - cop_cfg.x.low, ly - cop_cfg.y.high, ly - cop_cfg.y.low])
-    cz = cz0 - es * support[2]
-    c0 = np.concatenate((cz, cz, cz, cz))
-    b0 = np.full(4 * n_h, g0)
+    # ---- CoP constraints --------------------------------------------------------------
     LA, BA, CA, EA, FA = structure.cop_X
     cop = CopConstraints(LA, l0, BA, b0, CA, c0, EA, FA, structure.cop_sign)
 
