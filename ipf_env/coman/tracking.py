@@ -25,7 +25,7 @@ import mujoco
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
-from ipf_env.coman.ik import level_leg_ik, roll_pitch, waist_angles  # noqa: F401 (roll_pitch re-exported)
+from ipf_env.coman.ik import level_body_ik, roll_pitch, waist_angles  # noqa: F401 (re-exported)
 from ipf_env.coman.model import ComanIndex
 from ipf_env.coman.wbc import WBCConfig
 
@@ -192,16 +192,10 @@ class WholeBodyTracker:
         """
         ix = self.ix
         q = self.q_target
-        pelvis = com_target - self.com_offset
-        q[0:3] = pelvis
-        q[3:7] = (1.0, 0.0, 0.0, 0.0)
-        q[ix.qpos_waist] = waist_angles(float(torso_angles[0]), float(torso_angles[1]), ix.waist_lat_axis)
-        ok = True  # pelvis and feet level: the identity fast path of leg_ik
-        for side in ("L", "R"):
-            sol, reach = level_leg_ik(ankles[side] - pelvis, ix.hip_offset[side], ix.thigh, ix.shank)
-            q[ix.qpos_leg[side]] = sol
-            ok &= reach
-        self.reachable = ok
+        # pelvis and feet level: level_leg_ik, the identity fast path of leg_ik (compiled, ik.py)
+        self.reachable = level_body_ik(q, com_target, self.com_offset, float(torso_angles[0]), float(torso_angles[1]),
+                                       ix.waist_lat_axis, ix.qpos_waist, ankles["L"], ankles["R"], ix.hip_offset["L"],
+                                       ix.hip_offset["R"], ix.qpos_leg["L"], ix.qpos_leg["R"], ix.thigh, ix.shank)
         self.com_offset = self.com_minus_pelvis(q)
         return q
 

@@ -167,7 +167,8 @@ class WholeBodyQP:
         self._swing_prev = np.zeros(3)
         self._swing_vel = np.zeros(3)
         self.failures = 0
-        self.last_force = np.zeros(3)
+        self._x = np.zeros(nv)
+        self._n_stance_points = 0
         self.last_qdd = np.zeros(nv)
 
     def reset(self) -> None:
@@ -286,7 +287,7 @@ class WholeBodyQP:
         target = np.asarray(swing_target, dtype=float)
         if self._swing_side != swing:
             self._swing_side, self._swing_prev, self._swing_vel = swing, target.copy(), np.zeros(3)
-        elif not np.array_equal(target, self._swing_prev):
+        elif (target != self._swing_prev).any():
             self._swing_vel = (target - self._swing_prev) / dt
             self._swing_prev = target.copy()
         use_cop = cop is not None
@@ -303,9 +304,14 @@ class WholeBodyQP:
         if x is None:
             self.failures += 1
             return None
-        nv = self.nv
-        self.last_qdd = x[:nv]
-        # the stance foot's force (its points come first when it is in contact)
-        n_st = (1 if self.point_feet else 4) if feet and feet[0] == stance else 0
-        self.last_force = x[nv:nv + 3 * n_st].reshape(-1, 3).sum(axis=0)
+        self._x = x
+        self._n_stance_points = (1 if self.point_feet else 4) if feet and feet[0] == stance else 0
+        self.last_qdd = x[:self.nv]
         return layout.T @ x + layout.t
+
+    @property
+    def last_force(self) -> np.ndarray:
+        """The stance foot's contact force of the last solution (its points come first when it is in
+        contact; zero when it is not)."""
+        nv = self.nv
+        return self._x[nv:nv + 3 * self._n_stance_points].reshape(-1, 3).sum(axis=0)

@@ -6,7 +6,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from ipf_env.coman.ik import leg_ik, level_leg_ik, waist_angles
+from ipf_env.coman.ik import leg_ik, level_body_ik, level_leg_ik, waist_angles
 from ipf_env.coman.model import index_model, scene_path
 from ipf_env.coman.tracking import quintic_step, swing_height
 
@@ -93,3 +93,27 @@ def test_compiled_level_ik_is_the_python_fast_path_bit_for_bit(coman, rng):
         a, ra = leg_ik(p, None, ix.hip_offset["R"], ix.thigh, ix.shank)
         b, rb = level_leg_ik(p, ix.hip_offset["R"], ix.thigh, ix.shank)
         assert np.array_equal(a, b) and ra == rb
+
+
+def test_compiled_body_ik_is_the_per_leg_composition(coman, rng):
+    """level_body_ik writes the pelvis, the waist angles and both legs' level_leg_ik solutions
+    into qpos, exactly as composing them in Python does."""
+    _, _, ix = coman
+    for _ in range(50):
+        com, offset = rng.normal(0, 0.05, 3) + [0, 0, 0.5], rng.normal(0, 0.02, 3)
+        roll, pitch = rng.normal(0, 0.1, 2)
+        ankles = {"L": np.array([rng.uniform(-0.2, 0.2), 0.07, 0.09]), "R": np.array([rng.uniform(-0.2, 0.2), -0.07, 0.1])}
+        q = np.zeros(40)
+        ok = level_body_ik(q, com, offset, roll, pitch, ix.waist_lat_axis, ix.qpos_waist, ankles["L"], ankles["R"],
+                           ix.hip_offset["L"], ix.hip_offset["R"], ix.qpos_leg["L"], ix.qpos_leg["R"], ix.thigh,
+                           ix.shank)
+        ref = np.zeros(40)
+        pelvis = com - offset
+        ref[0:3], ref[3:7] = pelvis, (1.0, 0.0, 0.0, 0.0)
+        ref[ix.qpos_waist] = waist_angles(roll, pitch, ix.waist_lat_axis)
+        reach = True
+        for side in ("L", "R"):
+            sol, r = leg_ik(ankles[side] - pelvis, None, ix.hip_offset[side], ix.thigh, ix.shank)
+            ref[ix.qpos_leg[side]] = sol
+            reach &= r
+        assert np.array_equal(q, ref) and ok == reach
