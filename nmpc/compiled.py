@@ -303,3 +303,31 @@ def plan_arrays(X, xhat, n_h, n_f, P_ps, P_pu, P_vs, P_vu, S_ps, S_pu, e_start, 
         dcm[a] = np.dot(a_s, xhat[:, a].copy()) + np.dot(a_u, U[:, a].copy()) - footholds[0, a]
     cost = np.dot(np.dot(0.5 * X, H), X) + np.dot(g, X)  # 0.5 * X @ H @ X + g @ X, left to right
     return U, pos, vel, footholds, cop_support, cop, dcm, cost
+
+
+@jit
+def com_reference_xy(com_xy, support_xy, footholds_xy, steps, current, prev, nxt_unclipped, ch_d, sh_d, ch_t, sh_t):
+    """:class:`nmpc.references.ComReference` at its samples (eq. 7-8), as its NumPy lines: per
+    sample the LIP two-point boundary solution about the step's support from the segment's start
+    (the CoM on the current step, else the midpoint of the previous and present supports) to the
+    midpoint of the present and next supports."""
+    n_sup = footholds_xy.shape[0] + 1
+    n = len(steps)
+    out = np.empty((n, 2))
+    for i in range(n):
+        j = steps[i]
+        k = min(nxt_unclipped[i], n_sup - 1)
+        p = prev[i]
+        for a in range(2):
+            sup = support_xy[a] if j == 0 else footholds_xy[j - 1, a]
+            nxt = support_xy[a] if k == 0 else footholds_xy[k - 1, a]
+            prv = support_xy[a] if p == 0 else footholds_xy[p - 1, a]
+            start = com_xy[a] if current[i, 0] else 0.5 * (prv + sup)
+            end = 0.5 * (sup + nxt)
+            A = start - sup
+            if sh_d[i, 0] > 1e-9:
+                B = (end - sup - A * ch_d[i, 0]) / sh_d[i, 0]
+                out[i, a] = sup + A * ch_t[i, 0] + B * sh_t[i, 0]
+            else:
+                out[i, a] = end
+    return out

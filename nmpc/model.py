@@ -18,6 +18,10 @@ import numpy as np
 from .exceptions import InvalidStateError
 
 
+_FIELDS = ("com", "com_vel", "angles", "angle_rates")
+_SHAPES = ((3,), (3,), (2,), (2,))
+
+
 @dataclass(frozen=True)
 class IPFState:
     """Measured state of the IPF: CoM position/velocity, body angles/rates (world frame).
@@ -35,12 +39,14 @@ class IPFState:
     angle_rates: np.ndarray
 
     def __post_init__(self) -> None:
-        for name, size in (("com", 3), ("com_vel", 3), ("angles", 2), ("angle_rates", 2)):
-            value = np.asarray(getattr(self, name), dtype=float)
-            if value.shape != (size,):
-                raise InvalidStateError(f"state field {name!r} has shape {value.shape}, expected ({size},)")
-            if not np.isfinite(value).all():
-                raise InvalidStateError(f"state field {name!r} is not finite: {value.tolist()}")
+        values = [np.asarray(getattr(self, name), dtype=float) for name in _FIELDS]
+        if tuple(v.shape for v in values) != _SHAPES or not np.isfinite(np.concatenate(values)).all():
+            for name, size, value in zip(_FIELDS, (3, 3, 2, 2), values):
+                if value.shape != (size,):
+                    raise InvalidStateError(f"state field {name!r} has shape {value.shape}, expected ({size},)")
+                if not np.isfinite(value).all():
+                    raise InvalidStateError(f"state field {name!r} is not finite: {value.tolist()}")
+        for name, value in zip(_FIELDS, values):
             object.__setattr__(self, name, value)
 
     def channels(self) -> np.ndarray:

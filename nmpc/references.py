@@ -12,6 +12,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from .compiled import com_reference_xy
+
 
 def step_index_of_times(times: np.ndarray, time_remaining: float, step_duration: float) -> np.ndarray:
     """Index of the step containing each time (0 = current step, j = j-th future foothold).
@@ -66,14 +68,9 @@ class ComReference:
 
     def __call__(self, com_xy: np.ndarray, support_xy: np.ndarray, footholds_xy: np.ndarray) -> np.ndarray:
         """The reference at the sample times, shape (n, 2)."""
-        supports = np.vstack([support_xy[None, :], footholds_xy])  # support of step j
-        steps = self.steps
-        sup = supports[steps]
-        nxt = supports[np.minimum(self._next, len(supports) - 1)]
-        prev = supports[self._prev]
-        start = np.where(self._current, com_xy[None, :], 0.5 * (prev + sup))
-        end = 0.5 * (sup + nxt)
-        return _lip_boundary(start, end, sup, *self._hyperbolic)
+        return com_reference_xy(np.asarray(com_xy, dtype=float), np.asarray(support_xy, dtype=float),
+                                np.ascontiguousarray(footholds_xy, dtype=float), self.steps, self._current, self._prev,
+                                self._next, *self._hyperbolic)
 
 
 def horizontal_com_reference(com_xy: np.ndarray, support_xy: np.ndarray, footholds_xy: np.ndarray,

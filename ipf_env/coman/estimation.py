@@ -5,6 +5,7 @@ from __future__ import annotations
 from typing import TYPE_CHECKING
 
 import numpy as np
+from numba import njit
 
 from nmpc import IPFState
 
@@ -31,10 +32,27 @@ def estimated_state(sim: ComanSimulation) -> IPFState:
     if plan is None or K0 >= 1.0:
         return meas
     pos, vel, _ = plan.sample(sim.time - plan.time)
-    dcm = np.abs((meas.com[:2] - pos[:2]) + (meas.com_vel[:2] - vel[:2]) / sim.omega)
-    ramp = np.clip((dcm - tc.innovation_low) / max(tc.innovation_high - tc.innovation_low, 1e-9), 0.0, 1.0)
-    K = np.array([K0, K0, K0])
-    K[:2] = K0 + (1.0 - K0) * ramp
     Ka = K0 if tc.angle_feedback_gain is None else tc.angle_feedback_gain
-    return IPFState(pos[:3] + K * (meas.com - pos[:3]), vel[:3] + K * (meas.com_vel - vel[:3]),
-                    pos[3:] + Ka * (meas.angles - pos[3:]), vel[3:] + Ka * (meas.angle_rates - vel[3:]))
+    return IPFState(*_corrected(meas.com, meas.com_vel, meas.angles, meas.angle_rates, pos, vel, sim.omega, K0, Ka,
+                                tc.innovation_low, tc.innovation_high))
+
+
+@njit(cache=True)
+def _corrected(com, com_vel, angles, rates, pos, vel, omega, K0, Ka, low, high):
+    """``x_pred + K (x_meas - x_pred)`` per channel, ``K`` of the horizontal CoM channels ramped
+    from ``K0`` to 1 by the DCM innovation between ``low`` and ``high`` (:func:`estimated_state`)."""
+    K = np.array([K0, K0, K0])
+    width = max(high - low, 1e-9)
+    for a in range(2):
+        dcm = abs((com[a] - pos[a]) + (com_vel[a] - vel[a]) / omega)
+        ramp = min(max((dcm - low) / width, 0.0), 1.0)
+        K[a] = K0 + (1.0 - K0) * ramp
+    c, cv = np.empty(3), np.empty(3)
+    for k in range(3):
+        c[k] = pos[k] + K[k] * (com[k] - pos[k])
+        cv[k] = vel[k] + K[k] * (com_vel[k] - vel[k])
+    th, thd = np.empty(2), np.empty(2)
+    for k in range(2):
+        th[k] = pos[3 + k] + Ka * (angles[k] - pos[3 + k])
+        thd[k] = vel[3 + k] + Ka * (rates[k] - vel[3 + k])
+    return c, cv, th, thd
