@@ -17,7 +17,6 @@ import numpy as np
 
 from .exceptions import InvalidStateError
 
-
 _FIELDS = ("com", "com_vel", "angles", "angle_rates")
 _SHAPES = ((3,), (3,), (2,), (2,))
 
