@@ -331,3 +331,24 @@ def com_reference_xy(com_xy, support_xy, footholds_xy, steps, current, prev, nxt
             else:
                 out[i, a] = end
     return out
+
+
+@jit
+def interval_starts(x0, v0, u, dt):
+    """:meth:`nmpc.plan.Plan._interval_starts`: the channels' positions and velocities at the start
+    of each interval from the state ``(x0, v0)`` and the inputs ``u`` (n, 5), eq. 2 accumulated as
+    ``np.cumsum`` does (in sequence): ``v_i = v0 + dt sum_{k<i} u_k``,
+    ``x_i = x0 + sum_{k<i} (v_k dt + 0.5 u_k dt^2)``."""
+    n, m = u.shape
+    vel = np.empty((n, m))
+    pos = np.empty((n, m))
+    for c in range(m):
+        cu = 0.0  # cumsum of u up to the previous row
+        ci = 0.0  # cumsum of the position increments up to the previous row
+        for i in range(n):
+            vel[i, c] = v0[c] + (cu if i > 0 else 0.0) * dt
+            pos[i, c] = x0[c] + (ci if i > 0 else 0.0)
+            cu = u[i, c] if i == 0 else cu + u[i, c]
+            incr = vel[i, c] * dt + 0.5 * u[i, c] * dt * dt
+            ci = incr if i == 0 else ci + incr
+    return pos, vel

@@ -8,7 +8,7 @@ from functools import cached_property
 
 import numpy as np
 
-from .compiled import sample_plan
+from .compiled import interval_starts, sample_plan
 from .model import IPFState
 from .mpc_problem import DecisionLayout
 
@@ -90,9 +90,7 @@ class Plan:
         """Positions and velocities of the 5 channels at the start of each interval, and the inputs."""
         u = self.inputs
         x0, v0 = self.state.channels()
-        vel = v0 + np.vstack([np.zeros((1, 5)), np.cumsum(u, axis=0)[:-1]]) * self.dt
-        incr = vel * self.dt + 0.5 * u * self.dt * self.dt
-        pos = x0 + np.vstack([np.zeros((1, 5)), np.cumsum(incr, axis=0)[:-1]])
+        pos, vel = interval_starts(x0, v0, np.ascontiguousarray(u), self.dt)
         return pos, vel, u
 
     def sample(self, elapsed: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

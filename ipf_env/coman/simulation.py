@@ -70,6 +70,7 @@ class ComanSimulation:
         self.scene = default_scene(scenario, point)
         self.model = mujoco.MjModel.from_xml_path(str(scene_path(self.scene)))
         self.data = mujoco.MjData(self.model)
+        self._fall_views = None  # (data, views of its buffers) for _fallen
         self.ix: ComanIndex = index_model(self.model)
         self._side_geoms = {s: frozenset(int(g) for g in self.ix.foot_geoms[s]) for s in ("L", "R")}
         self._foot_geom_set = self._side_geoms["L"] | self._side_geoms["R"]
@@ -241,14 +242,16 @@ class ComanSimulation:
 
     def _fallen(self) -> bool:
         d = self.data
-        root = self.ix.root_body
-        com = d.subtree_com[root]
+        if self._fall_views is None or self._fall_views[0] is not d:  # views of d's buffers, bound once
+            root = self.ix.root_body
+            self._fall_views = (d, d.subtree_com[root], d.qvel, d.xmat[root], d.xpos[root])
+        _, com, qvel, xmat, xpos = self._fall_views
         cx, cy = float(com[0]), float(com[1])
-        if not math.isfinite(float(d.qvel.sum()) + cx + cy):
+        if not math.isfinite(float(np.add.reduce(qvel)) + cx + cy):
             return True
-        tilt = math.acos(max(-1.0, min(1.0, float(d.xmat[root, 8]))))
+        tilt = math.acos(max(-1.0, min(1.0, float(xmat[8]))))
         far = math.hypot(cx - self._support[0], cy - self._support[1])
-        return float(d.xpos[root, 2]) - self._support[2] < FALL_PELVIS_HEIGHT or tilt > FALL_TILT or far > FALL_DISTANCE
+        return float(xpos[2]) - self._support[2] < FALL_PELVIS_HEIGHT or tilt > FALL_TILT or far > FALL_DISTANCE
 
     def in_contact(self, side: str) -> bool:
         return self._touches(self._side_geoms[side])

@@ -18,11 +18,13 @@ moving horizontally along an online quintic towards the latest planned foothold
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from typing import Literal
 
 import mujoco
 import numpy as np
+from numba import njit
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 from ipf_env.coman.ik import level_body_ik, roll_pitch, waist_angles  # noqa: F401 (re-exported)
@@ -101,21 +103,24 @@ class TrackingConfig(BaseModel):
         return self
 
 
+@njit(cache=True)
 def quintic_step(p: float, v: float, a: float, target: float, remaining: float, dt: float) -> tuple[float, float, float]:
-    """Advance by ``dt`` along the quintic from (p, v, a) to (target, 0, 0) in ``remaining`` s."""
+    """Advance by ``dt`` along the quintic from (p, v, a) to (target, 0, 0) in ``remaining`` s
+    (compiled; powers through ``math.pow``, as Python's ``**`` on floats computes them)."""
     if remaining <= dt:
         return target, 0.0, 0.0
     T = remaining
-    T2, T3, T4, T5 = T * T, T * T * T, T**4, T**5
+    T2, T3, T4, T5 = T * T, T * T * T, math.pow(T, 4.0), math.pow(T, 5.0)
     d = target - p
     # closed-form coefficients of x(t) = p + v t + a/2 t^2 + c3 t^3 + c4 t^4 + c5 t^5
     c3 = (20 * d - (12 * v) * T - 3 * a * T2) / (2 * T3)
     c4 = (-30 * d + (16 * v) * T + 3 * a * T2) / (2 * T4)
     c5 = (12 * d - (6 * v) * T - a * T2) / (2 * T5)
     t = dt
-    x = p + v * t + 0.5 * a * t * t + c3 * t**3 + c4 * t**4 + c5 * t**5
-    xv = v + a * t + 3 * c3 * t * t + 4 * c4 * t**3 + 5 * c5 * t**4
-    xa = a + 6 * c3 * t + 12 * c4 * t * t + 20 * c5 * t**3
+    t3, t4, t5 = math.pow(t, 3.0), math.pow(t, 4.0), math.pow(t, 5.0)
+    x = p + v * t + 0.5 * a * t * t + c3 * t3 + c4 * t4 + c5 * t5
+    xv = v + a * t + 3 * c3 * t * t + 4 * c4 * t3 + 5 * c5 * t4
+    xa = a + 6 * c3 * t + 12 * c4 * t * t + 20 * c5 * t3
     return x, xv, xa
 
 
