@@ -186,24 +186,25 @@ def build_structure(config: NMPCConfig, gait: GaitConfig, time_remaining: float,
     FA = np.zeros((nq, n_t))
     sign = np.zeros(nq)
     slack_index = {"xu": 1, "xl": 0, "yu": 3, "yl": 2}
+    samples = np.arange(n_h)
     k = 0
     for axis in (0, 1):
         for upper in (True, False):
             xi = lay.slack.start + slack_index[("x" if axis == 0 else "y") + ("u" if upper else "l")]
-            for i in range(n_h):
-                LA[k, lay.acc(axis)] = pred.S_pu[i]
-                LA[k, lay.foothold(axis)] = -E_start[i]
-                LA[k, xi] = -1.0
-                BA[k, lay.acc(2).start + i] = 1.0
-                CA[k, lay.acc(2)] = pred.S_pu[i]
-                CA[k, lay.foothold(2)] = -E_start[i]
-                EA[k, lay.acc(axis).start + i] = 1.0
-                if axis == 0:
-                    FA[k, lay.acc(4).start + i] = -I_y / m
-                else:
-                    FA[k, lay.acc(3).start + i] = I_x / m
-                sign[k] = 1.0 if upper else -1.0
-                k += 1
+            rows_k = slice(k, k + n_h)  # one row per interval i
+            LA[rows_k, lay.acc(axis)] = pred.S_pu
+            LA[rows_k, lay.foothold(axis)] = -E_start
+            LA[rows_k, xi] = -1.0
+            BA[k + samples, lay.acc(2).start + samples] = 1.0
+            CA[rows_k, lay.acc(2)] = pred.S_pu
+            CA[rows_k, lay.foothold(2)] = -E_start
+            EA[k + samples, lay.acc(axis).start + samples] = 1.0
+            if axis == 0:
+                FA[k + samples, lay.acc(4).start + samples] = -I_y / m
+            else:
+                FA[k + samples, lay.acc(3).start + samples] = I_x / m
+            sign[rows_k] = 1.0 if upper else -1.0
+            k += n_h
 
     # ---- structural variable bounds --------------------------------------------------------
     lb = np.full(n_t, -_BIG_POS)
