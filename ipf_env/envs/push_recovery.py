@@ -167,13 +167,14 @@ class PushRecoveryEnv(gym.Env):
             "fall": -self.config.fall_penalty if fell else 0.0,
         }
         reward = float(sum(terms.values()))
-        obs = self._observation()
+        obs = self._observation(st)
         # truncated at episode_duration (6 s = the registered max_episode_steps at 20 Hz)
         return obs, reward, bool(fell), bool(out_of_time and not fell), self._info(reward, terms, episode_end)
 
-    def _observation(self) -> np.ndarray:
+    def _observation(self, st=None) -> np.ndarray:
+        """The observation; ``st`` the plant state of this instant if already measured."""
         sim = self.sim
-        st = sim.plant_state()
+        st = sim.plant_state() if st is None else st
         support = sim.support
         plan = sim.plan
         omega = sim.omega
