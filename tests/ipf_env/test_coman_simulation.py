@@ -325,7 +325,13 @@ def test_a_failed_whole_body_qp_keeps_the_torques_and_is_counted():
         qp_problem.daqp.solve = solve
     assert sim.wbc.failures == 1
     np.testing.assert_array_equal(tracker._tau, before)
-    assert np.all(tracker._coef[2] == 0.0)  # no predicted acceleration: the feedback holds the motion
+    # no predicted acceleration: the commands are the held torques plus the feedback about the current
+    # motion, tau + K_p (q_0 + qd_0 t) + K_d qd_0 (MuJoCo subtracts K_p q + K_d qd)
+    d, qp = sim.data, sim.wbc
+    q0, qd0 = d.qpos[qp.act_qpos], d.qvel[qp.act_dof]
+    t = np.arange(tracker.period_ticks)[:, None] * sim.h
+    expected = before + tracker.kp * (q0 + qd0 * t) + tracker.kd * qd0
+    np.testing.assert_allclose(tracker._ctrl, expected, rtol=1e-12, atol=1e-9)
     while sim.time < 1.0 - 1e-9:
         sim.control_step()
     assert not sim.fell and sim.wbc.failures == 1 and tracker.summary() == {"wbc_failures": 1}
