@@ -7,6 +7,12 @@ is bit for bit the one of the NumPy code (``tests/nmpc/test_compiled.py`` checks
 against those expressions; ``benchmarks.scenario_digest`` checks whole runs). What it saves is
 the per-call overhead of about forty small NumPy operations per SQP iteration.
 
+"The same BLAS call" holds for the locked versions on this machine: Numba's ``np.dot`` calls
+SciPy's bundled OpenBLAS, NumPy's ``@`` NumPy's own; both pick the same routine (gemv, gemm, dot)
+for these shapes, and the tests check the results are equal. Another OpenBLAS build or CPU may
+round a product differently: then the kernels still compute the same expressions, only no longer
+bit for bit. Divisions follow NumPy's rules (``error_model="numpy"``: inf or nan, no exception).
+
 Compiled once per machine (``cache=True``, in ``__pycache__``); everything compiled in ``nmpc``
 lives in this one module so that editing any of it invalidates Numba's cache of all of it.
 """
@@ -16,7 +22,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-jit = njit(cache=True)
+jit = njit(cache=True, error_model="numpy")
 
 
 @jit
@@ -291,7 +297,7 @@ def plan_arrays(X, xhat, n_h, n_f, P_ps, P_pu, P_vs, P_vu, S_ps, S_pu, e_start, 
     for i in range(n_h):
         for a in range(3):
             cop_support[i, a] = e_start[i] * support[a] + EF[i, a]
-        # eq. 1 (model.cop_from_motion)
+        # eq. 1: p = c - (c_z - d_z) / (g + cdd_z) cdd -+ I thdd / (m (g + cdd_z))
         gz = gravity + U[i, 2]
         h = start_pos[i, 2] - cop_support[i, 2]
         cop[i, 0] = start_pos[i, 0] - h / gz * U[i, 0] - inertia_y * U[i, 4] / (mass * gz)

@@ -54,7 +54,11 @@ class NMPC:
         self.layout = DecisionLayout(config.horizon.n_samples, self.n_f)
         self.pred = PredictionMatrices.build(dt, config.horizon.n_samples)
         self.H = cost_hessian(config, self.layout, self.pred)
-        self._structures: dict[tuple[int, int], tuple[ProblemStructure, QPBuilder | None]] = {}
+        # per (time remaining in us, side): the structure, its QP builder and the weight set it was
+        # built for (set_weights starts a new one; builders of older sets are rebuilt when used)
+        self._structures: dict[tuple[int, int], tuple[ProblemStructure, QPBuilder | None, int]] = {}
+        self._weight_set = 0
+        self._scaled: dict = {}  # the current weight set's scalings, shared by its builders (mpc_qp)
         self.previous: Plan | None = None
         self.qp_failures = 0
         self.fallbacks = 0
@@ -78,7 +82,8 @@ class NMPC:
         self.config = self.config.with_weights(weights)
         self.H = cost_hessian(self.config, self.layout, self.pred)
         # the QP builders depend on H: rebuilt lazily, for the structures actually used
-        self._structures = {k: (s, None) for k, (s, _) in self._structures.items()}
+        self._weight_set += 1
+        self._scaled = {}
 
     def set_timing(self, **changes: object) -> None:
         """Replace step-timing settings (``TimingConfig`` fields, validated), e.g. a scheduled
@@ -119,12 +124,12 @@ class NMPC:
 
     def _structure(self, gs: GaitState) -> tuple[ProblemStructure, QPBuilder]:
         key = (int(round(gs.time_remaining * 1e6)), gs.side)
-        structure, builder = self._structures.get(key, (None, None))
+        structure, builder, weight_set = self._structures.get(key, (None, None, -1))
         if structure is None:
             structure = build_structure(self.config, self.gait, gs.time_remaining, gs.side, self.pred)
-        if builder is None:
-            builder = QPBuilder(structure, self.H, self.config.sqp.scale)
-            self._structures[key] = (structure, builder)
+        if builder is None or weight_set != self._weight_set:
+            builder = QPBuilder(structure, self.H, self.config.sqp.scale, self._scaled)
+            self._structures[key] = (structure, builder, self._weight_set)
         return structure, builder
 
     # ------------------------------------------------------------------------------------

@@ -57,27 +57,3 @@ class IPFState:
         if index < 3:
             return np.array([self.com[index], self.com_vel[index]])
         return np.array([self.angles[index - 3], self.angle_rates[index - 3]])
-
-
-def cop_from_motion(com: np.ndarray, com_acc: np.ndarray, angle_acc: np.ndarray, support_z: np.ndarray,
-                    mass: float, gravity: float, inertia: tuple[float, float]) -> np.ndarray:
-    """CoP [p_x, p_y] of eq. 1; inputs may carry a leading batch dimension."""
-    com = np.asarray(com, dtype=float)
-    com_acc = np.asarray(com_acc, dtype=float)
-    angle_acc = np.asarray(angle_acc, dtype=float)
-    gz = gravity + com_acc[..., 2]
-    h = com[..., 2] - support_z
-    px = com[..., 0] - h / gz * com_acc[..., 0] - inertia[1] * angle_acc[..., 1] / (mass * gz)
-    py = com[..., 1] - h / gz * com_acc[..., 1] + inertia[0] * angle_acc[..., 0] / (mass * gz)
-    return np.stack([px, py], axis=-1)
-
-
-def horizontal_acc_from_cop(com: np.ndarray, cop: np.ndarray, vertical_acc: float, angle_acc: np.ndarray,
-                            support_z: float, mass: float, gravity: float,
-                            inertia: tuple[float, float]) -> np.ndarray:
-    """Inverse of eq. 1: [cdd_x, cdd_y] produced by the CoP ``cop`` (no external force)."""
-    gz = gravity + vertical_acc
-    h = com[2] - support_z
-    ax = (gz * (com[0] - cop[0]) - inertia[1] * angle_acc[1] / mass) / h
-    ay = (gz * (com[1] - cop[1]) + inertia[0] * angle_acc[0] / mass) / h
-    return np.array([ax, ay])

@@ -72,8 +72,8 @@ class ProblemStructure:
     acc_lb: np.ndarray  # (N_t,) structural lower bounds
     acc_ub: np.ndarray
     pinned: np.ndarray  # (N_t,) variables fixed at every tick
-    # eq. 7-8 at the ends of the intervals, per exact time remaining (a few float roundings of it)
-    com_reference: dict[float, ComReference]
+    # eq. 7-8 at the ends of the intervals, per exact (time remaining, step duration, omega, dt)
+    com_reference: dict[tuple[float, float, float, float], ComReference]
     # the state term of each linear row (lin_state_x against its channel), as a gather
     lin_has_state: np.ndarray = field(init=False)
     lin_state_channel: np.ndarray = field(init=False)
@@ -240,7 +240,8 @@ def build_structure(config: NMPCConfig, gait: GaitConfig, time_remaining: float,
         lin_state_x=np.array(state_x), lin_channel=np.array(channel), lin_bounds=np.array(bounds),
         lin_names=tuple(names), rows=ConstraintRows.from_names(tuple(names)), cop_X=(LA, BA, CA, EA, FA), cop_sign=sign, acc_lb=lb, acc_ub=ub,
         pinned=pinned,
-        com_reference={time_remaining: ComReference((np.arange(n_h) + 1) * dt, steps_end, time_remaining, T, omega)},
+        com_reference={(time_remaining, T, omega, dt): ComReference((np.arange(n_h) + 1) * dt, steps_end,
+                                                                   time_remaining, T, omega)},
     )
 
 
@@ -344,11 +345,12 @@ def build_problem(config: NMPCConfig, gait: GaitConfig, structure: ProblemStruct
     boundary_footholds = refs[:, :2].copy()
     if planned_footholds is not None:
         boundary_footholds[:n_f] = planned_footholds[:, :2]
-    com_reference = structure.com_reference.get(t_rem)
+    key = (t_rem, T, omega, dt)
+    com_reference = structure.com_reference.get(key)
     if com_reference is None:  # a structure serves the times within 1 us of its own: one per exact value
         com_reference = ComReference((np.arange(n_h) + 1) * dt, structure.steps_end, t_rem, T, omega)
         if len(structure.com_reference) < 16:
-            structure.com_reference[t_rem] = com_reference
+            structure.com_reference[key] = com_reference
     xy_ref = com_reference(state.com[:2], support[:2], boundary_footholds)
     heights = np.concatenate([[support[2]], refs[:, 2]])
     steps_end = np.minimum(structure.steps_end, n_f + 1)

@@ -66,12 +66,40 @@ class _QPIndex:
         self.keep_hi = (ub[free] < _OPEN_BOUND) | is_d1[free]
         self.lo_idx = free[self.keep_lo]
         self.hi_idx = free[self.keep_hi]
+        # structures with equal free variables and kept bounds share a weight set's scaling
+        self.bounds_key = (free.tobytes(), self.keep_lo.tobytes(), self.keep_hi.tobytes())
+
+
+class _ScaledBounds:
+    """The scaling of one weight set over one set of free variables (``sqp.scale``): ``T = D R^-1``
+    with ``D = diag(H)^(-1/2)`` and ``D H D = R^T R``, and the normalised bound rows in ``w``."""
+
+    def __init__(self, H: np.ndarray, ix: _QPIndex) -> None:
+        Hf = H[ix.free_square]
+        D = 1.0 / np.sqrt(np.maximum(np.diag(Hf), 1e-300))
+        R = np.linalg.cholesky(D[:, None] * Hf * D[None, :]).T  # D H D = R^T R
+        # dX_free = T w, T = D R^-1: LAPACK's trtrs as scipy.linalg.solve_triangular calls it (R is
+        # Fortran-ordered), without its input validation
+        R_inv, info = dtrtrs(R, ix.identity, lower=0, trans=0, unitdiag=0)
+        if info != 0:
+            raise np.linalg.LinAlgError(f"the scaled cost Hessian's Cholesky factor is singular (trtrs info {info})")
+        self.T = T = D[:, None] * R_inv
+        rows_lo = -T[ix.keep_lo]
+        rows_hi = T[ix.keep_hi]
+        self.lo_norm = np.linalg.norm(rows_lo, axis=1)
+        self.hi_norm = np.linalg.norm(rows_hi, axis=1)
+        self.lo_rows = rows_lo / self.lo_norm[:, None]
+        self.hi_rows = rows_hi / self.hi_norm[:, None]
 
 
 class QPBuilder:
     """Builds the SQP's QPs for one problem structure and weight set (cached by the controller)."""
 
-    def __init__(self, structure: ProblemStructure, H: np.ndarray, scale: bool = True) -> None:
+    def __init__(self, structure: ProblemStructure, H: np.ndarray, scale: bool = True,
+                 shared: dict | None = None) -> None:
+        """``shared``: a dict the caller keeps per weight set (``H``): the scaling ``T`` and the
+        bound rows depend on ``H`` and on which variables are free, not on the rest of the
+        structure, so builders of structures with the same free variables compute them once."""
         ix = structure.cache.get("qp_index")
         if ix is None:  # what depends on the structure alone, once per structure (not per weight set)
             ix = structure.cache["qp_index"] = _QPIndex(structure)
@@ -80,42 +108,35 @@ class QPBuilder:
         self.scale = scale
         free = self.free
         n = len(free)
-        Hf = H[ix.free_square]
         A = ix.A_free
         self._A = structure.A_lin
         self._nq = structure.cop_sign.shape[0]
         self._identity = ix.identity
         if not scale:
             self.T = None
-            self.P = Hf
+            self.P = H[ix.free_square]
             self.G = np.empty((2 * A.shape[0] + self._nq, n))
             self.G[: A.shape[0]] = A
             self.G[A.shape[0]: 2 * A.shape[0]] = -A
             self._cop_row0 = 2 * A.shape[0]
             return
-        D = 1.0 / np.sqrt(np.maximum(np.diag(Hf), 1e-300))
-        R = np.linalg.cholesky(D[:, None] * Hf * D[None, :]).T  # D H D = R^T R
-        # dX_free = T w, T = D R^-1: LAPACK's trtrs as scipy.linalg.solve_triangular calls it (R is
-        # Fortran-ordered), without its input validation
-        R_inv, info = dtrtrs(R, ix.identity, lower=0, trans=0, unitdiag=0)
-        if info != 0:
-            raise np.linalg.LinAlgError(f"the scaled cost Hessian's Cholesky factor is singular (trtrs info {info})")
-        T = D[:, None] * R_inv
-        self.T = T
+        key = ix.bounds_key
+        scaled = shared.get(key) if shared is not None else None
+        if scaled is None:
+            scaled = _ScaledBounds(H, ix)
+            if shared is not None:
+                shared[key] = scaled
+        T = self.T = scaled.T
         self.P = ix.identity
-        keep_lo, keep_hi = ix.keep_lo, ix.keep_hi
         self._lo_idx, self._hi_idx = ix.lo_idx, ix.hi_idx
-        rows_lo = -T[keep_lo]
-        rows_hi = T[keep_hi]
-        self._lo_norm = np.linalg.norm(rows_lo, axis=1)
-        self._hi_norm = np.linalg.norm(rows_hi, axis=1)
+        self._lo_norm, self._hi_norm = scaled.lo_norm, scaled.hi_norm
         AT = A @ T
         self._lin_norm = np.maximum(np.linalg.norm(AT, axis=1), 1e-300)
         AT /= self._lin_norm[:, None]
-        n_lo, n_hi, n_lin = len(rows_lo), len(rows_hi), AT.shape[0]
+        n_lo, n_hi, n_lin = len(scaled.lo_rows), len(scaled.hi_rows), AT.shape[0]
         self.G = np.empty((n_lo + n_hi + 2 * n_lin + self._nq, n))
-        self.G[:n_lo] = rows_lo / self._lo_norm[:, None]
-        self.G[n_lo: n_lo + n_hi] = rows_hi / self._hi_norm[:, None]
+        self.G[:n_lo] = scaled.lo_rows
+        self.G[n_lo: n_lo + n_hi] = scaled.hi_rows
         self.G[n_lo + n_hi: n_lo + n_hi + n_lin] = AT
         self.G[n_lo + n_hi + n_lin: n_lo + n_hi + 2 * n_lin] = -AT
         self._cop_row0 = n_lo + n_hi + 2 * n_lin

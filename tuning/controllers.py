@@ -72,6 +72,7 @@ class PolicyController:
     def __init__(self, path: str | Path, name: str | None = None) -> None:
         path = Path(path)
         algo = _algorithm_of(path)
+        one_torch_thread()
         self.model = algo.load(str(path), device="cpu")
         self.name = name or str(path)
         offset_file = path.with_name("offset.json")
@@ -82,6 +83,15 @@ class PolicyController:
         if self.offset is not None:
             action = np.clip(self.offset + action, -1.0, 1.0)
         return action
+
+
+def one_torch_thread() -> None:
+    """One torch thread per process: the policies are small MLPs, and torch's default of one
+    OpenMP thread per core spins between calls, taking the cores from the simulations running
+    beside it (a PPO run on `ComanPush-v0` with 2 env processes: 3.7x slower, docs/tuning.md)."""
+    import torch
+
+    torch.set_num_threads(1)
 
 
 def _algorithm_of(path: Path):

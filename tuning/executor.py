@@ -13,6 +13,7 @@ Ray is an optional extra: ``pip install .[ray]``.
 from __future__ import annotations
 
 import argparse
+import multiprocessing
 import os
 from collections.abc import Callable, Iterable, Iterator
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
@@ -39,7 +40,10 @@ class LocalExecutor:
 
     def __init__(self, workers: int = 2) -> None:
         self.workers = max(int(workers), 1)
-        self._pool = ProcessPoolExecutor(self.workers) if self.workers > 1 else None
+        # workers start from a fresh interpreter (forkserver), so they read OMP_NUM_THREADS as set
+        # by this package rather than inherit a parent's BLAS thread pool (ipf_env/__init__.py)
+        self._pool = (ProcessPoolExecutor(self.workers, mp_context=multiprocessing.get_context("forkserver"))
+                      if self.workers > 1 else None)
 
     def run(self, fn, args, max_in_flight=None, more=None):
         queue = list(args)

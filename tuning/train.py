@@ -27,7 +27,7 @@ import yaml
 from nmpc.exceptions import ConfigError
 
 from .config import TrainConfig, load_train_config, parse_train_config
-from .controllers import OffsetAction, shipped
+from .controllers import OffsetAction, one_torch_thread, shipped
 
 CHECKPOINT = re.compile(r"rl_model_(\d+)_steps\.zip$")
 
@@ -179,6 +179,9 @@ def train(cfg: TrainConfig, run_dir: Path, resume: bool = False, progress: bool 
     """Train (or resume) and return the model; everything is written under ``run_dir``."""
     from stable_baselines3.common.callbacks import CallbackList
 
+    one_torch_thread()
+    # and one BLAS/OpenMP thread in the env processes started below (they import NumPy afresh)
+    os.environ.setdefault("OMP_NUM_THREADS", "1")
     run_dir.mkdir(parents=True, exist_ok=True)
     if not resume and list((run_dir / "checkpoints").glob("rl_model_*_steps.zip")):
         raise ConfigError(f"{run_dir} already holds checkpoints; pass --resume {run_dir} to continue it")

@@ -37,7 +37,7 @@ def estimated_state(sim: ComanSimulation) -> IPFState:
                                 tc.innovation_low, tc.innovation_high))
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _corrected(com, com_vel, angles, rates, pos, vel, omega, K0, Ka, low, high):
     """``x_pred + K (x_meas - x_pred)`` per channel, ``K`` of the horizontal CoM channels ramped
     from ``K0`` to 1 by the DCM innovation between ``low`` and ``high`` (:func:`estimated_state`)."""

@@ -83,7 +83,7 @@ def leg_ik(p_ankle_pelvis: np.ndarray, R_foot_pelvis: np.ndarray | None, hip: np
     return np.array([q1, q2, q3, q4, q5, q6]), reachable
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def level_leg_ik(p_ankle_pelvis: np.ndarray, hip: np.ndarray, L1: float, L2: float) -> tuple[np.ndarray, bool]:
     """:func:`leg_ik` for a level foot under a level pelvis (``R_foot_pelvis`` None), compiled:
     the same operations, so the same angles bit for bit (the whole-body IK runs it every IK
@@ -106,7 +106,7 @@ def level_leg_ik(p_ankle_pelvis: np.ndarray, hip: np.ndarray, L1: float, L2: flo
     return np.array([q1, q2, q3, q4, q5, q6]), reachable
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def level_body_ik(q, com_target, com_offset, roll, pitch, lat_axis, qpos_waist, ankle_l, ankle_r, hip_l, hip_r,
                   qpos_leg_l, qpos_leg_r, L1, L2) -> bool:
     """The whole-body IK of a level pelvis and level feet into ``q`` (full qpos), compiled:

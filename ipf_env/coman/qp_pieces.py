@@ -33,7 +33,7 @@ PARAMETERS = ("mass", "gravity", "kp_com", "kd_com", "kp_torso", "kd_torso", "kp
 (_MASS, _GRAVITY, _KP_COM, _KD_COM, _KP_TORSO, _KD_TORSO, _KP_LEVEL, _KD_LEVEL, _KP_SWING, _KD_SWING, _KP_POSTURE,
  _KD_POSTURE, _W_FORCE, _W_COP, _W_TORSO, _W_PELVIS, _W_SWING, _W_FEET_LEVEL, _HORIZON) = range(len(PARAMETERS))
 
-jit = njit(cache=True)
+jit = njit(cache=True, error_model="numpy")
 
 
 # ------------------------------------------------------------------------------------- tasks

@@ -27,7 +27,7 @@ import numpy as np
 from numba import njit
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
-from ipf_env.coman.ik import level_body_ik, roll_pitch, waist_angles  # noqa: F401 (re-exported)
+from ipf_env.coman.ik import level_body_ik, roll_pitch  # noqa: F401 (roll_pitch re-exported)
 from ipf_env.coman.model import ComanIndex
 from ipf_env.coman.wbc import WBCConfig
 
@@ -103,7 +103,7 @@ class TrackingConfig(BaseModel):
         return self
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def quintic_step(p: float, v: float, a: float, target: float, remaining: float, dt: float) -> tuple[float, float, float]:
     """Advance by ``dt`` along the quintic from (p, v, a) to (target, 0, 0) in ``remaining`` s
     (compiled; powers through ``math.pow``, as Python's ``**`` on floats computes them)."""

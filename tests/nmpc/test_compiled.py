@@ -1,5 +1,5 @@
 """The compiled SQP kernels against the NumPy expressions they replace, bit for bit, and the
-unscaled SQP (which does not use them) against the scaled one."""
+unscaled SQP (which builds its QPs in NumPy) against the scaled one."""
 
 from __future__ import annotations
 
@@ -79,8 +79,8 @@ def test_build_and_step_kernels_are_the_numpy_expressions(pushed_problem, rng):
 
 
 def test_unscaled_sqp_reaches_the_scaled_solution(pushed_problem):
-    """sqp.scale false (the paper's plain QP in dX, no compiled kernel) and true converge to the
-    same point."""
+    """sqp.scale false (the paper's plain QP in dX, built in NumPy) and true converge to the same
+    point."""
     p = pushed_problem
     X0 = np.zeros(p.layout.n_total)
     X0[p.fixed] = p.lb[p.fixed]

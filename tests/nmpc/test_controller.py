@@ -70,16 +70,26 @@ def test_infeasible_qp_falls_back(finite_config, walking_gait):
 
 def test_the_same_weights_again_keep_the_qp_builders(finite_config, walking_gait):
     """An env's reset applies its base weights every episode: the same weights keep the cached QP
-    builders (the same objects), other weights drop them."""
+    builders (the same objects), other weights rebuild them for the new H when used; the builders of
+    one weight set share its scaling, which is what a builder of its own computes."""
+    from nmpc.mpc_qp import QPBuilder
+
     ctl = NMPC(finite_config, walking_gait)
     st, support = initial_state(finite_config, walking_gait)
-    ctl.solve(st, ctl.gait_state(0.0, support, 0), 0.0)
-    builders = [b for _, b in ctl._structures.values()]
-    assert builders and all(b is not None for b in builders)
+    gs = ctl.gait_state(0.0, support, 0)
+    ctl.solve(st, gs, 0.0)
+    _, b0 = ctl._structure(gs)
     ctl.set_weights(finite_config.weights.scaled({}))
-    assert [b for _, b in ctl._structures.values()] == builders
+    assert ctl._structure(gs)[1] is b0
     ctl.set_weights(finite_config.weights.scaled({"lambda_xi": 10.0}))
-    assert all(b is None for _, b in ctl._structures.values())
+    structure, b1 = ctl._structure(gs)
+    assert b1 is not b0 and not np.array_equal(b1.T, b0.T)
+    own = QPBuilder(structure, ctl.H)
+    c = own._cop_row0  # the CoP rows below are written per iterate
+    assert np.array_equal(b1.T, own.T) and np.array_equal(b1.G[:c], own.G[:c])
+    # another timing of the same weight set: the same scaling object, its own linear rows
+    _, b2 = ctl._structure(ctl.gait_state(0.35, support, 0))
+    assert b2.T is b1.T and b2 is not b1
 
 
 def test_weights_change_keeps_warm_start(finite_config, walking_gait):
