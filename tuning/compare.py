@@ -43,6 +43,15 @@ def paired_difference(a: dict, b: dict, seed: int = 0) -> tuple[float, float, fl
     return float(d.mean()), lo, hi
 
 
+def _read_summary(path: Path) -> dict:
+    """A sweep's summary.json, given as the file or the sweep's folder."""
+    file = path / "summary.json" if path.is_dir() else path
+    if not file.is_file():
+        raise ConfigError(f"--summaries {path}: no summary.json there (a tuning.evaluate --out folder or its "
+                          "summary.json)")
+    return json.loads(file.read_text())
+
+
 def label_runs(summaries: list[dict]) -> None:
     """Name each run in the table and plots: the controller, and the env and its kwargs where the runs
     differ in them (the same sweep on two plants, or with two NMPC configs: ``--summaries``)."""
@@ -89,14 +98,14 @@ def table(summaries: list[dict]) -> str:
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m tuning.compare", description=__doc__.splitlines()[0])
     parser.add_argument("--controllers", nargs="+", default=["hand-tuned", "best-constant", "learned"])
-    parser.add_argument("--summaries", nargs="*", default=[], help="reuse summary.json files instead of running")
+    parser.add_argument("--summaries", nargs="*", default=[], help="reuse summary.json files (or the sweep folders holding them) instead of running")
     parser.add_argument("--out", required=True)
     add_sweep_arguments(parser)
     args = parser.parse_args(argv)
     out = Path(args.out)
     start = time.perf_counter()
     try:
-        summaries = [json.loads(Path(p).read_text()) for p in args.summaries]
+        summaries = [_read_summary(Path(p)) for p in args.summaries]
         if not args.summaries:
             spec = spec_from_args(args)
             executor = make_executor(args.executor, args.workers, args.address)
