@@ -10,10 +10,11 @@ import numpy as np
 
 from .compiled import plan_arrays
 from .config import NMPCConfig
+from .cost import cost_hessian
 from .exceptions import ConfigError, InvalidStateError
 from .gait import GaitConfig, GaitState, dcm_offset_bounds_x, dcm_offset_bounds_y, gait_state, n_future_footholds
 from .model import IPFState
-from .mpc_problem import DecisionLayout, MPCProblem, ProblemStructure, build_problem, build_structure, cost_hessian
+from .mpc_problem import DecisionLayout, MPCProblem, ProblemStructure, build_problem, build_structure
 from .mpc_qp import QPBuilder, check_backend
 from .plan import Plan
 from .prediction import PredictionMatrices

@@ -29,7 +29,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .compiled import cost_hessian_blocks, problem_vectors
+from .compiled import problem_vectors
 from .config import NMPCConfig
 from .cop_constraints import CopConstraints
 from .gait import GaitConfig, GaitState, dcm_offset_bounds_x, dcm_offset_bounds_y, n_future_footholds
@@ -243,21 +243,6 @@ def build_structure(config: NMPCConfig, gait: GaitConfig, time_remaining: float,
         com_reference={(time_remaining, T, omega, dt): ComReference((np.arange(n_h) + 1) * dt, steps_end,
                                                                    time_remaining, T, omega)},
     )
-
-
-def cost_hessian(config: NMPCConfig, layout: DecisionLayout, pred: PredictionMatrices) -> np.ndarray:
-    """H of eq. 4: per channel ``alpha P_pu^T P_pu + beta P_vu^T P_vu + gamma I``.
-
-    The foothold heights carry no weight in Table II (they are pinned to the terrain) and
-    get none here.
-    """
-    w = config.weights
-    names = ("cx", "cy", "cz", "theta_r", "theta_p")
-    channel = np.array([[getattr(w, f"{k}_{name}") for k in ("alpha", "beta", "gamma")] for name in names])
-    PtP, VtV = pred.gram
-    assert layout.acc(4).stop == layout.foothold(0).start and layout.foothold(1).start == layout.foothold(0).stop
-    return cost_hessian_blocks(layout.n_total, layout.n_h, layout.n_f, channel, PtP, VtV,
-                               np.array([w.delta_dx, w.delta_dy]), layout.slack.start, w.lambda_xi)
 
 
 @dataclass

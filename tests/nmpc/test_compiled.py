@@ -93,7 +93,7 @@ def test_unscaled_sqp_reaches_the_scaled_solution(pushed_problem):
 def test_cost_hessian_kernel_is_the_numpy_expression(finite_config, walking_gait):
     """H of eq. 4 from the compiled blocks equals the per-channel NumPy sum, bit for bit, for
     Table II and for rescaled weights."""
-    from nmpc.mpc_problem import cost_hessian
+    from nmpc.cost import cost_hessian
 
     ctl, _ = problem_at(finite_config, walking_gait)
     lay, pred = ctl.layout, ctl.pred
