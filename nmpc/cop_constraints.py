@@ -46,17 +46,8 @@ class CopConstraints:
         C = self.CA @ X + self.c0
         E = self.EA @ X
         q = self.sign * (L * B - C * E + self.FA @ X)
-        # B LA + L BA - E CA - C EA + FA, in that order, with two buffers
-        J = B[:, None] * self.LA
-        tmp = L[:, None] * self.BA
-        J += tmp
-        np.multiply(E[:, None], self.CA, out=tmp)
-        J -= tmp
-        np.multiply(C[:, None], self.EA, out=tmp)
-        J -= tmp
-        J += self.FA
-        J *= self.sign[:, None]
-        return q, J
+        J = B[:, None] * self.LA + L[:, None] * self.BA - E[:, None] * self.CA - C[:, None] * self.EA + self.FA
+        return q, self.sign[:, None] * J
 
     def quadratic_form(self, row: int) -> tuple[np.ndarray, np.ndarray, float]:
         """``(V, v, sigma)`` with ``q_row(X) = X^T V X + v^T X + sigma`` (eq. 13, V symmetric)."""

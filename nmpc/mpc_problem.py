@@ -77,12 +77,14 @@ class ProblemStructure:
     # the state term of each linear row (lin_state_x against its channel), as a gather
     lin_has_state: np.ndarray = field(init=False)
     lin_state_channel: np.ndarray = field(init=False)
+    height_rows: np.ndarray = field(init=False)  # the height band's rows, as indices
     # what consumers derive from the structure alone (e.g. the QP builders' index), by name
     cache: dict = field(init=False, default_factory=dict, compare=False, repr=False)
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "lin_has_state", self.lin_channel >= 0)
         object.__setattr__(self, "lin_state_channel", np.maximum(self.lin_channel, 0))
+        object.__setattr__(self, "height_rows", np.arange(self.rows["height"].start, self.rows["height"].stop))
 
 
 def build_structure(config: NMPCConfig, gait: GaitConfig, time_remaining: float, side: int,
@@ -350,7 +352,7 @@ def build_problem(config: NMPCConfig, gait: GaitConfig, structure: ProblemStruct
         xhat, com_ref, pred.P_ps, pred.P_pu, pred.P_vs, pred.P_vu, pred.S_ps, _channel_weights(w, "alpha"),
         _channel_weights(w, "beta"), lay.n_total, fh_ref[:, 0].copy(), fh_ref[:, 1].copy(), w.delta_dx, w.delta_dy,
         structure.lin_state_x, structure.lin_has_state, structure.lin_state_channel, structure.lin_bounds,
-        np.arange(rows["height"].start, rows["height"].stop), structure.e_start, support,
+        structure.height_rows, structure.e_start, support,
         np.array(cop_cfg.x.as_tuple()), np.array(cop_cfg.y.as_tuple()), g0)
     i_sx = rows["step_x"].start
     lo[i_sx] += support[0]  # first foothold relative to the support

@@ -53,7 +53,7 @@ class _QPIndex:
         self.free = free = np.nonzero(~fixed)[0]
         self.free_square = np.ix_(free, free)
         self.A_free = structure.A_lin[:, free]
-        self.identity = np.eye(len(free))  # read only
+        self.identity = np.eye(len(free))  # shared, never written (DAQP and trtrs copy their inputs)
         self.blocks = tuple(b for b in lay.blocks if not fixed[b].all())
         # eq. 12's blocks as one index and the start of each block in it (one reduction per iterate)
         self.block_index = np.concatenate([np.arange(b.start, b.stop) for b in self.blocks])

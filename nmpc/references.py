@@ -33,15 +33,11 @@ def lip_boundary_reference(start: np.ndarray, end: np.ndarray, support: np.ndarr
     ``x(t) - d = A cosh(omega t) + B sinh(omega t)`` with ``A = x_s - d`` and ``B`` chosen
     so that ``x(duration) = x_e``. Arrays broadcast; a zero-length segment returns ``end``.
     """
-    return _lip_boundary(start, end, support, np.cosh(omega * duration), np.sinh(omega * duration),
-                         np.cosh(omega * t), np.sinh(omega * t))
-
-
-def _lip_boundary(start, end, support, ch_d, sh_d, ch_t, sh_t) -> np.ndarray:
     A = start - support
+    sh_d = np.sinh(omega * duration)
     safe = sh_d > 1e-9
-    B = np.where(safe, (end - support - A * ch_d) / np.where(safe, sh_d, 1.0), 0.0)
-    x = support + A * ch_t + B * sh_t
+    B = np.where(safe, (end - support - A * np.cosh(omega * duration)) / np.where(safe, sh_d, 1.0), 0.0)
+    x = support + A * np.cosh(omega * t) + B * np.sinh(omega * t)
     return np.where(safe, x, end)
 
 

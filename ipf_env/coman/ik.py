@@ -30,10 +30,6 @@ def rot_y(a: float) -> np.ndarray:
     return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
 
 
-def _wrap(a: float) -> float:
-    return (a + math.pi) % (2.0 * math.pi) - math.pi
-
-
 def rot_z(a: float) -> np.ndarray:
     c, s = math.cos(a), math.sin(a)
     return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
@@ -60,21 +56,9 @@ def leg_ik(p_ankle_pelvis: np.ndarray, R_foot_pelvis: np.ndarray | None, hip: np
     towards it).
     """
     r = hip - p_ankle_pelvis if R_foot_pelvis is None else R_foot_pelvis.T @ (hip - p_ankle_pelvis)
-    d2 = float(r @ r)
-    cos_k = (d2 - L1 * L1 - L2 * L2) / (2.0 * L1 * L2)
-    reachable = -1.0 <= cos_k <= 1.0
-    cos_k = min(max(cos_k, -1.0), 1.0)
-    q4 = math.acos(cos_k)
-    wx = -L1 * math.sin(q4)
-    wz = L1 * math.cos(q4) + L2
-    q5 = math.asin(min(max(r[1] / wz, -1.0), 1.0))
-    c5 = math.cos(q5)
-    q6 = _wrap(math.atan2(wx, c5 * wz) - math.atan2(r[0], r[2]))
-    if R_foot_pelvis is None:  # N = R_y(-q6) R_x(-q5) R_y(-q4), its entries written out
-        c4, s4, s5, c6, s6 = math.cos(q4), math.sin(q4), math.sin(q5), math.cos(q6), math.sin(q6)
-        q1 = math.atan2(-c6 * s4 - s6 * c5 * c4, c6 * c5 * c4 - s6 * s4)
-        q2 = math.asin(min(max(-s5 * c4, -1.0), 1.0))
-        q3 = math.atan2(s5 * s4, c5)
+    q4, q5, q6, reachable = _knee_and_ankle(np.ascontiguousarray(r, dtype=float), L1, L2)
+    if R_foot_pelvis is None:
+        q1, q2, q3 = _level_hip(q4, q5, q6)
         return np.array([q1, q2, q3, q4, q5, q6]), reachable
     N = R_foot_pelvis @ (rot_y(q4) @ rot_x(q5) @ rot_y(q6)).T
     q2 = math.asin(min(max(-N[1, 2], -1.0), 1.0))
@@ -84,11 +68,9 @@ def leg_ik(p_ankle_pelvis: np.ndarray, R_foot_pelvis: np.ndarray | None, hip: np
 
 
 @njit(cache=True, error_model="numpy")
-def level_leg_ik(p_ankle_pelvis: np.ndarray, hip: np.ndarray, L1: float, L2: float) -> tuple[np.ndarray, bool]:
-    """:func:`leg_ik` for a level foot under a level pelvis (``R_foot_pelvis`` None), compiled:
-    the same operations, so the same angles bit for bit (the whole-body IK runs it every IK
-    period for both legs)."""
-    r = hip - p_ankle_pelvis
+def _knee_and_ankle(r: np.ndarray, L1: float, L2: float) -> tuple[float, float, float, bool]:
+    """Knee, ankle roll and ankle pitch from the hip centre seen from the ankle in the foot frame
+    (:func:`leg_ik`), and whether ``|r|`` is within the leg's reach."""
     d2 = np.dot(r, r)
     cos_k = (d2 - L1 * L1 - L2 * L2) / (2.0 * L1 * L2)
     reachable = -1.0 <= cos_k <= 1.0
@@ -98,11 +80,27 @@ def level_leg_ik(p_ankle_pelvis: np.ndarray, hip: np.ndarray, L1: float, L2: flo
     wz = L1 * math.cos(q4) + L2
     q5 = math.asin(min(max(r[1] / wz, -1.0), 1.0))
     c5 = math.cos(q5)
-    q6 = (math.atan2(wx, c5 * wz) - math.atan2(r[0], r[2]) + math.pi) % (2.0 * math.pi) - math.pi  # _wrap
-    c4, s4, s5, c6, s6 = math.cos(q4), math.sin(q4), math.sin(q5), math.cos(q6), math.sin(q6)
+    q6 = (math.atan2(wx, c5 * wz) - math.atan2(r[0], r[2]) + math.pi) % (2.0 * math.pi) - math.pi  # in [-pi, pi)
+    return q4, q5, q6, reachable
+
+
+@njit(cache=True, error_model="numpy")
+def _level_hip(q4: float, q5: float, q6: float) -> tuple[float, float, float]:
+    """The hip angles of a level foot under a level pelvis: ``N = R_y(-q6) R_x(-q5) R_y(-q4)``,
+    its entries written out, decomposed as in :func:`leg_ik`."""
+    c4, s4, c5, s5, c6, s6 = math.cos(q4), math.sin(q4), math.cos(q5), math.sin(q5), math.cos(q6), math.sin(q6)
     q1 = math.atan2(-c6 * s4 - s6 * c5 * c4, c6 * c5 * c4 - s6 * s4)
     q2 = math.asin(min(max(-s5 * c4, -1.0), 1.0))
     q3 = math.atan2(s5 * s4, c5)
+    return q1, q2, q3
+
+
+@njit(cache=True, error_model="numpy")
+def level_leg_ik(p_ankle_pelvis: np.ndarray, hip: np.ndarray, L1: float, L2: float) -> tuple[np.ndarray, bool]:
+    """:func:`leg_ik` for a level foot under a level pelvis (``R_foot_pelvis`` None), compiled
+    (the whole-body IK runs it every IK period for both legs)."""
+    q4, q5, q6, reachable = _knee_and_ankle(hip - p_ankle_pelvis, L1, L2)
+    q1, q2, q3 = _level_hip(q4, q5, q6)
     return np.array([q1, q2, q3, q4, q5, q6]), reachable
 
 
