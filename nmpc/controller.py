@@ -21,6 +21,27 @@ from .prediction import PredictionMatrices
 from .sqp import solve_sqp
 
 
+#: the problem structures of each structural configuration (what build_structure reads: horizon,
+#: model, limits, CoP, strategies, step duration), shared by the controllers of one process: a
+#: structure is state- and weight-independent, so a sweep's episodes build each one once. Keyed
+#: per configuration by (exact time remaining, side); the configurations least recently used
+#: beyond _MAX_SHARED_CONFIGS are dropped.
+_SHARED_STRUCTURES: dict[tuple, dict[tuple[float, int], ProblemStructure]] = {}
+_MAX_SHARED_CONFIGS = 16
+_MAX_SHARED_STRUCTURES = 2048  # per configuration (a table that grows past it starts again)
+
+
+def _shared_structures(config: NMPCConfig, gait: GaitConfig) -> dict[tuple[float, int], ProblemStructure]:
+    key = (config.horizon, config.model, config.limits, config.cop, config.strategies, gait.step_duration)
+    table = _SHARED_STRUCTURES.pop(key, None)
+    if table is None:
+        table = {}
+        while len(_SHARED_STRUCTURES) >= _MAX_SHARED_CONFIGS:
+            _SHARED_STRUCTURES.pop(next(iter(_SHARED_STRUCTURES)))
+    _SHARED_STRUCTURES[key] = table  # most recently used last
+    return table
+
+
 class NMPC:
     """The paper's NMPC on the nonlinear IPF model.
 
@@ -58,6 +79,7 @@ class NMPC:
         # per (time remaining in us, side): the structure, its QP builder and the weight set it was
         # built for (set_weights starts a new one; builders of older sets are rebuilt when used)
         self._structures: dict[tuple[int, int], tuple[ProblemStructure, QPBuilder | None, int]] = {}
+        self._shared = _shared_structures(config, gait)  # the structures alone, across controllers
         self._weight_set = 0
         self._scaled: dict = {}  # the current weight set's scalings, shared by its builders (mpc_qp)
         self.previous: Plan | None = None
@@ -127,7 +149,15 @@ class NMPC:
         key = (int(round(gs.time_remaining * 1e6)), gs.side)
         structure, builder, weight_set = self._structures.get(key, (None, None, -1))
         if structure is None:
-            structure = build_structure(self.config, self.gait, gs.time_remaining, gs.side, self.pred)
+            # shared by the exact remaining time (the controller's own cache is keyed to the
+            # microsecond: what it builds must not depend on what other controllers built first)
+            exact = (gs.time_remaining, gs.side)
+            structure = self._shared.get(exact)
+            if structure is None:
+                if len(self._shared) >= _MAX_SHARED_STRUCTURES:
+                    self._shared.clear()
+                structure = self._shared[exact] = build_structure(self.config, self.gait, gs.time_remaining,
+                                                                  gs.side, self.pred)
         if builder is None or weight_set != self._weight_set:
             builder = QPBuilder(structure, self.H, self.config.sqp.scale, self._scaled)
             self._structures[key] = (structure, builder, self._weight_set)

@@ -13,6 +13,8 @@ controller writes a whole solve's rows at once with the compiled
 
 from __future__ import annotations
 
+import math
+
 import daqp
 import numpy as np
 from qpsolvers import solve_qp
@@ -137,4 +139,6 @@ class WholeBodyProblem:
             ub = np.where(self.upper[:n] < INF, self.upper[:n], np.inf)
             x = solve_qp(self.P, self.q, G[keep], h[keep], self.A[eq] if eq.any() else None,
                          self.upper[n:][eq] if eq.any() else None, lb=lb, ub=ub, solver=solver)
-        return x if x is not None and np.isfinite(x).all() else None
+        # a NaN or an infinity in x makes its sum non-finite (so does a sum past 1e308, which no
+        # solution of this problem reaches); cheaper than NumPy's isfinite().all() on 50 entries
+        return x if x is not None and math.isfinite(np.add.reduce(x)) else None

@@ -112,6 +112,7 @@ class QPTracker:
         m.actuator_biasprm[:, :3] = np.column_stack([np.zeros(m.nu), -self.kp, -self.kd])
         m.actuator_ctrllimited[:] = 0
         self.qp = WholeBodyQP(m, sim.ix, tc.wbc)
+        self._measured = tc.wbc.contacts == "measured"
         self.period_ticks = ticks(tc.wbc.period or sim.h, sim.h, "tracking.wbc.period")
         # which foot each geom belongs to, as bits (L 1, R 2): a change of the feet on the ground
         # (touchdown, lift-off) triggers a solve before the period is over
@@ -126,6 +127,8 @@ class QPTracker:
         self._tau = np.zeros(m.nu)
         self._no_qdd = np.zeros(m.nu)
         self._solved_at = 0
+        self._ctrl_of = None
+        self._ctrl_view = None
 
     def reset(self) -> None:
         self.sim.data.ctrl[:] = 0.0
@@ -141,14 +144,18 @@ class QPTracker:
 
     def before_step(self) -> None:
         sim = self.sim
+        d = sim.data
         feet_down, bits = 0, self._geom_bits
-        for a, b in sim.data.contact.geom.tolist():
+        for a, b in d.contact.geom.tolist():
             feet_down |= bits[a] | bits[b]
-        if sim.tick - self._solved_at >= self.period_ticks or feet_down != self._feet_down:
+        tick = sim.tick
+        if tick - self._solved_at >= self.period_ticks or feet_down != self._feet_down:
             self._feet_down = feet_down
             self.solve()
-            self._solved_at = sim.tick
-        sim.data.ctrl[:] = self._ctrl[sim.tick - self._solved_at]
+            self._solved_at = tick
+        if self._ctrl_of is not d:  # a view of d.ctrl, bound once per MjData (its buffer does not move)
+            self._ctrl_of, self._ctrl_view = d, d.ctrl
+        self._ctrl_view[:] = self._ctrl[tick - self._solved_at]
 
     def solve(self) -> None:
         """One QP on the current state (``mj_step1`` has run): the actuator commands until the next
@@ -156,21 +163,21 @@ class QPTracker:
         sim = self.sim
         d = sim.data
         plan = sim.plan
-        pos, vel, acc = plan.sample(sim.time - plan.time)
+        elapsed = sim.time - plan.time
+        pos, vel, acc = plan.sample(elapsed)
         stance = sim.stance_side(sim.step_index)
         swing = OTHER[stance]
         touching = None
-        if self.qp.c.contacts == "measured":
+        if self._measured:
             # the swing foot counts as a contact before it lifts and once it should have landed, not
-            # when it scuffs the ground on its way
+            # when it scuffs the ground on its way (the phase is read only when it touches)
             tc = sim.tracking
-            ph = sim.phase
             down = self._feet_down  # the feet with a contact now, as bits (L 1, R 2): before_step's
             touching = tuple(s for s, bit in (("L", 1), ("R", 2)) if down & bit
-                             and (s == stance or ph < tc.hold_fraction or ph >= tc.landing_phase))
+                             and (s == stance or not tc.hold_fraction <= sim.phase < tc.landing_phase))
         cop = None
         if not self.qp.point_feet:  # the plan's CoP of this interval, on the support
-            k = plan.interval(sim.time - plan.time)
+            k = plan.interval(elapsed)
             cop = np.array([plan.cop[k, 0], plan.cop[k, 1], sim.support[2]])
         tau = self.qp.torques(d, stance, swing, pos, vel, acc, sim.ankle_target[swing], sim.ik_ticks * sim.h,
                               sim.tracker.q_target, touching, cop)

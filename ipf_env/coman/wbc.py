@@ -165,6 +165,7 @@ class WholeBodyQP:
         self._prm = parameters(config, self.mass, self.gravity)
         self._swing_side: str | None = None
         self._swing_prev = np.zeros(3)
+        self._swing_list: list | None = None
         self._swing_vel = np.zeros(3)
         self.failures = 0
         self._x = np.zeros(nv)
@@ -256,19 +257,23 @@ class WholeBodyQP:
 
         Here the MuJoCo quantities go into preallocated buffers; the compiled
         :func:`~ipf_env.coman.qp_pieces.assemble` writes the problem from them, DAQP solves it."""
-        m, c = self.m, self.c
+        m = self.m
         if d is not self._d:
             self._bind(d)
-        if c.contacts == "measured" and touching is not None:
-            feet = tuple(s for s in (stance, swing) if s in touching)
+        if touching is not None and self.c.contacts == "measured":
+            down_st, down_sw = stance in touching, swing in touching
+            feet = (stance, swing) if down_st and down_sw else (stance,) if down_st else (swing,) if down_sw else ()
         else:
             feet = (stance,)
-        layout = self._layout(feet, stance)
+        layout = self._layouts.get((feet, stance))
+        if layout is None:
+            layout = self._layout(feet, stance)
         qp = layout.problem
         mujoco.mj_fullM(m, d, self._M)
         mujoco.mj_subtreeVel(m, d)
         # per contact foot, the Jacobian and its derivative at the contact origin (a point foot's
         # sphere bottom, a box foot's sole centre)
+        jac, jac_dot = mujoco.mj_jac, mujoco.mj_jacDot
         for i, side in enumerate(feet):
             Jp, Jr, dJp, dJr, o, body, gpos, gz = self._foot_jacs[side][i]
             if self.point_feet:
@@ -276,20 +281,23 @@ class WholeBodyQP:
                 o[2] -= self.radius[side]
             else:
                 np.subtract(gpos, self._half_height * gz, out=o)
-            mujoco.mj_jac(m, d, Jp, Jr, o, body)
-            mujoco.mj_jacDot(m, d, dJp, dJr, o, body)
+            jac(m, d, Jp, Jr, o, body)
+            jac_dot(m, d, dJp, dJr, o, body)
         n_rows = 15 if self.point_feet or stance not in feet else 12
         for Jp, Jr, dJp, dJr, point, body in self._task_jacs[swing][:n_rows // 3]:
-            mujoco.mj_jac(m, d, Jp, Jr, point, body)
-            mujoco.mj_jacDot(m, d, dJp, dJr, point, body)
+            jac(m, d, Jp, Jr, point, body)
+            jac_dot(m, d, dJp, dJr, point, body)
         # swing ankle on its trajectory; its target moves once per IK period ``dt``: the velocity
         # reference is that move over dt, held until the next one (reset when the swing side changes)
         target = np.asarray(swing_target, dtype=float)
+        moved = target.tolist()  # a list comparison: NumPy's any() costs more than the rest of this block
         if self._swing_side != swing:
             self._swing_side, self._swing_prev, self._swing_vel = swing, target.copy(), np.zeros(3)
-        elif (target != self._swing_prev).any():
+            self._swing_list = moved
+        elif moved != self._swing_list:
             self._swing_vel = (target - self._swing_prev) / dt
             self._swing_prev = target.copy()
+            self._swing_list = moved
         use_cop = cop is not None
         assemble(qp.P, qp.q, qp.A, qp.lower, qp.upper, layout.T, layout.t, qp.P0, qp.lower0, qp.upper0,
                  layout.rows_at, self._M, d.qfrc_bias, d.qfrc_passive, d.qpos, d.qvel,
@@ -300,7 +308,7 @@ class WholeBodyQP:
                  target, self._swing_vel, np.asarray(cop, dtype=float) if use_cop else self._zero3, use_cop,
                  swing in feet, np.asarray(q_posture, dtype=float), self.act_qpos, self.act_dof,
                  self._posture_weight, self._q_range, self._q_limited, self.tau_lim, self._prm)
-        x = qp.solve(c.solver)
+        x = qp.solve(self.c.solver)
         if x is None:
             self.failures += 1
             return None

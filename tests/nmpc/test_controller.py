@@ -118,3 +118,40 @@ def test_weights_change_keeps_warm_start(finite_config, walking_gait):
     old_ctl.solve(st, old_ctl.gait_state(0.0, support, 0), 0.0)
     old = old_ctl.solve(st, old_ctl.gait_state(0.05, support, 0), 0.05)
     assert np.abs(new.com_acc[:, 0]).sum() < np.abs(old.com_acc[:, 0]).sum()
+
+
+def _plans(ctl, st, support, times):
+    out = []
+    for t in times:
+        plan = ctl.solve(st, ctl.gait_state(t, support, 0), t)
+        out.append(plan.X.copy())
+    return out
+
+
+def test_controllers_share_structures_without_changing_plans(finite_config, walking_gait):
+    """The problem structures are shared by the controllers of one process (a sweep builds each once):
+    a second controller reuses the first one's, its plans bit for bit those of a controller that
+    built its own, and a structural change (another step range) gets structures of its own."""
+    import nmpc.controller as controller
+
+    controller._SHARED_STRUCTURES.clear()
+    st, support = initial_state(finite_config, walking_gait)
+    times = [0.0, 0.05, 0.1, 0.35]
+    first = NMPC(finite_config, walking_gait)
+    cold = _plans(first, st, support, times)
+    second = NMPC(finite_config, walking_gait)
+    assert second._shared is first._shared
+    warm = _plans(second, st, support, times)
+    gs = second.gait_state(0.35, support, 0)
+    assert second._structure(gs)[0] is first._structure(gs)[0]
+    for a, b in zip(cold, warm):
+        assert np.array_equal(a, b)
+    # the shared structure is what build_structure gives on its own
+    from nmpc.mpc_problem import build_structure
+
+    own = build_structure(finite_config, walking_gait, gs.time_remaining, gs.side, second.pred)
+    shared = second._structure(gs)[0]
+    assert np.array_equal(own.A_lin, shared.A_lin) and np.array_equal(own.lin_bounds, shared.lin_bounds)
+    other = finite_config.model_copy(update={"limits": finite_config.limits.model_copy(
+        update={"step_x": finite_config.limits.step_x.model_copy(update={"high": 0.2})})})
+    assert NMPC(other, walking_gait)._shared is not first._shared
