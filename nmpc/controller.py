@@ -20,7 +20,6 @@ from .plan import Plan
 from .prediction import PredictionMatrices
 from .sqp import solve_sqp
 
-
 #: the problem structures of each structural configuration (what build_structure reads: horizon,
 #: model, limits, CoP, strategies, step duration), shared by the controllers of one process: a
 #: structure is state- and weight-independent, so a sweep's episodes build each one once. Keyed
