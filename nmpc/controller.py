@@ -257,10 +257,11 @@ class NMPC:
     def _clip_angles(self, state: IPFState, side: int) -> IPFState:
         lim = self.config.limits
         roll = lim.roll.as_tuple() if side > 0 else (-lim.roll.high, -lim.roll.low)
+        r, p = state.angles.tolist()
+        if roll[0] <= r <= roll[1] and lim.pitch.low <= p <= lim.pitch.high:  # (as floats: the usual case, cheaply)
+            return state
         lo = np.array([roll[0], lim.pitch.low])
         hi = np.array([roll[1], lim.pitch.high])
-        if np.all(state.angles >= lo) and np.all(state.angles <= hi):
-            return state
         angles = np.clip(state.angles, lo, hi)
         rates = np.where(angles != state.angles, 0.0, state.angle_rates)
         return IPFState(state.com, state.com_vel, angles, rates)

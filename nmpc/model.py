@@ -11,6 +11,7 @@ and its inverse: the horizontal CoM acceleration produced by a given CoP.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -39,7 +40,11 @@ class IPFState:
 
     def __post_init__(self) -> None:
         values = [np.asarray(getattr(self, name), dtype=float) for name in _FIELDS]
-        if tuple(v.shape for v in values) != _SHAPES or not np.isfinite(np.concatenate(values)).all():
+        # plain Python on the 10 numbers: a control loop builds several states per tick, and NumPy's
+        # isfinite().all() costs more than the rest of this check
+        if (tuple(v.shape for v in values) != _SHAPES
+                or not all(map(math.isfinite, values[0].tolist() + values[1].tolist() + values[2].tolist()
+                                + values[3].tolist()))):
             for name, size, value in zip(_FIELDS, (3, 3, 2, 2), values):
                 if value.shape != (size,):
                     raise InvalidStateError(f"state field {name!r} has shape {value.shape}, expected ({size},)")
@@ -50,7 +55,10 @@ class IPFState:
 
     def channels(self) -> np.ndarray:
         """(2, 5): positions and velocities of the channels (c_x, c_y, c_z, theta_r, theta_p)."""
-        return np.array([[*self.com, *self.angles], [*self.com_vel, *self.angle_rates]])
+        out = np.empty((2, 5))
+        out[0, :3], out[0, 3:] = self.com, self.angles
+        out[1, :3], out[1, 3:] = self.com_vel, self.angle_rates
+        return out
 
     def channel(self, index: int) -> np.ndarray:
         """[position, velocity] of channel ``index`` in (c_x, c_y, c_z, theta_r, theta_p)."""

@@ -222,21 +222,24 @@ class ComanSimulation:
         tracker = self.tracking_controller
         tracker.begin(q_prev, q_next, n)
         root = self.ix.root_body
-        pushed = bool(force.any())
+        pushed = any(force.tolist())  # (NumPy's any() costs more on 3 numbers)
         if pushed:
             d.xfrc_applied[root, :3] = force
         record = self.recording and self.plan is not None
+        hooks = record or self.frame_callback is not None
+        step1, step2, before_step = mujoco.mj_step1, mujoco.mj_step2, tracker.before_step
         for _ in range(n):
             # mj_step split around the actuator commands: the tracker sees this state's kinematics
             # and dynamics without a second forward pass (the same step for implicitfast)
-            mujoco.mj_step1(m, d)
-            tracker.before_step()
-            mujoco.mj_step2(m, d)
+            step1(m, d)
+            before_step()
+            step2(m, d)
             self.tick += 1
-            if record and self.tick % self.record_ticks == 0 and self.tick >= 0:
-                self._record()
-            if self.frame_callback is not None:
-                self.frame_callback(self)
+            if hooks:
+                if record and self.tick % self.record_ticks == 0 and self.tick >= 0:
+                    self._record()
+                if self.frame_callback is not None:
+                    self.frame_callback(self)
         if pushed:
             d.xfrc_applied[root, :3] = 0.0
 

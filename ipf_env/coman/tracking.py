@@ -142,6 +142,10 @@ class WholeBodyTracker:
         self.ix = index
         self.config = config
         self.kin = mujoco.MjData(model)  # kinematic copy for the CoM-pelvis offset
+        # views of its buffers (they do not move): qpos, the whole-body CoM, the pelvis position
+        self._kin_qpos = self.kin.qpos
+        self._kin_com = self.kin.subtree_com[index.root_body]
+        self._kin_pelvis = self.kin.xpos[index.root_body]
         self.q_target = home_qpos.copy()
         self.com_offset = np.zeros(3)
         self.reachable = True
@@ -184,10 +188,10 @@ class WholeBodyTracker:
     def com_minus_pelvis(self, qpos: np.ndarray) -> np.ndarray:
         """Whole-body CoM minus pelvis position for the configuration ``qpos``."""
         kin = self.kin
-        kin.qpos[:] = qpos
+        self._kin_qpos[:] = qpos
         mujoco.mj_kinematics(self.model, kin)
         mujoco.mj_comPos(self.model, kin)
-        return kin.subtree_com[self.ix.root_body] - kin.xpos[self.ix.root_body]
+        return self._kin_com - self._kin_pelvis
 
     def solve(self, com_target: np.ndarray, torso_angles: np.ndarray, ankles: dict[str, np.ndarray]) -> np.ndarray:
         """Joint configuration (full qpos) putting the CoM, torso and ankles at their targets.
