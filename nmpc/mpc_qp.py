@@ -51,7 +51,9 @@ class _QPIndex:
         lb, ub = structure.acc_lb, structure.acc_ub
         self.fixed = fixed = structure.pinned.copy()
         self.free = free = np.nonzero(~fixed)[0]
-        self.free_square = np.ix_(free, free)
+        # H[free][:, free] as one gather from the flattened H (a third of np.ix_'s cost)
+        self.free_square = (free[:, None] * lay.n_total + free[None, :]).ravel()
+        self.n_free = len(free)
         self.A_free = structure.A_lin[:, free]
         self.identity = np.eye(len(free))  # shared, never written (DAQP and trtrs copy their inputs)
         self.blocks = tuple(b for b in lay.blocks if not fixed[b].all())
@@ -75,7 +77,7 @@ class _ScaledBounds:
     with ``D = diag(H)^(-1/2)`` and ``D H D = R^T R``, and the normalised bound rows in ``w``."""
 
     def __init__(self, H: np.ndarray, ix: _QPIndex) -> None:
-        Hf = H[ix.free_square]
+        Hf = H.take(ix.free_square).reshape(ix.n_free, ix.n_free)
         D = 1.0 / np.sqrt(np.maximum(np.diag(Hf), 1e-300))
         R = np.linalg.cholesky(D[:, None] * Hf * D[None, :]).T  # D H D = R^T R
         # dX_free = T w, T = D R^-1: LAPACK's trtrs as scipy.linalg.solve_triangular calls it (R is
@@ -114,7 +116,7 @@ class QPBuilder:
         self._identity = ix.identity
         if not scale:
             self.T = None
-            self.P = H[ix.free_square]
+            self.P = H.take(ix.free_square).reshape(ix.n_free, ix.n_free)
             self.G = np.empty((2 * A.shape[0] + self._nq, n))
             self.G[: A.shape[0]] = A
             self.G[A.shape[0]: 2 * A.shape[0]] = -A

@@ -73,6 +73,7 @@ class PushRecoveryEnv(gym.Env):
         self.observation_space = spaces.Box(-OBS_BOUND, OBS_BOUND, (self.obs_dim,), dtype=np.float32)
         self._action = np.zeros(n)
         self._applied = None
+        self._pushes_of, self._pushes_dump = None, []  # _pushes_info
         self._fall_reported = False
         self._v_ref = np.array([self.sim.gait.step_length / self.sim.gait.step_duration, 0.0])
 
@@ -145,7 +146,7 @@ class PushRecoveryEnv(gym.Env):
 
     def step(self, action):
         a = np.asarray(action, dtype=np.float64).reshape(self.action_space.shape)
-        if not np.all(np.isfinite(a)):
+        if not all(map(math.isfinite, a.tolist())):
             raise ValueError(f"action must be finite, got {a.tolist()}")
         a = np.clip(a, -1.0, 1.0)
         self._action = a
@@ -197,8 +198,16 @@ class PushRecoveryEnv(gym.Env):
             d1,
             [sim.step_time_remaining] if self._timing else [],
         ])
-        obs = np.nan_to_num(obs, nan=0.0, posinf=OBS_BOUND, neginf=-OBS_BOUND)
-        return np.clip(obs, -OBS_BOUND, OBS_BOUND).astype(np.float32)
+        # infinities to the bound, NaN to 0 (clip keeps NaN; cheaper than nan_to_num then clip)
+        np.clip(obs, -OBS_BOUND, OBS_BOUND, out=obs)
+        np.copyto(obs, 0.0, where=obs != obs)
+        return obs.astype(np.float32)
+
+    def _pushes_info(self, pushes) -> list[dict]:
+        """The pushes as dicts, dumped once per episode (fresh dicts each step: their values are immutable)."""
+        if self._pushes_of is not pushes:
+            self._pushes_of, self._pushes_dump = pushes, [p.model_dump() for p in pushes]
+        return [dict(d) for d in self._pushes_dump]
 
     def _info(self, reward: float, terms: dict[str, float], episode_end: bool) -> dict[str, Any]:
         """Step info. Wall-clock solve times are only reported at the episode's end (as
@@ -211,7 +220,7 @@ class PushRecoveryEnv(gym.Env):
             "time": sim.time,
             "fallen": bool(sim.fell),
             "is_success": not sim.fell,
-            "pushes": [p.model_dump() for p in sim.pushes],
+            "pushes": self._pushes_info(sim.pushes),
             "qp_failures": int(sim.controller.qp_failures),
             "step_index": int(sim.step_index),
             "step_time_remaining": float(sim.step_time_remaining),

@@ -234,3 +234,22 @@ def test_weight_groups():
     assert w.alpha_cx == pytest.approx(10 * 1e4) and w.alpha_cy == pytest.approx(10 * 5e3)
     assert w.lambda_xi == pytest.approx(5e8 / 100) and w.delta_dx == base.delta_dx
     assert gym.make("ipf_env/IPFPush-v0", adjusted_weights="all").action_space.shape == (18,)
+
+
+def test_observation_maps_non_finite_values_into_the_box():
+    """A non-finite measurement (a diverging fall) is observed as 0 (NaN) or the bound (+-inf), and
+    every observation lies in the observation space."""
+    from types import SimpleNamespace
+
+    from ipf_env.envs.push_recovery import OBS_BOUND
+
+    env = gym.make("ipf_env/IPFPush-v0")
+    env.reset(seed=0)
+    st = SimpleNamespace(com=np.array([np.nan, np.inf, 0.8]), com_vel=np.array([-np.inf, 0.0, 0.0]),
+                         angles=np.array([1e9, 0.0]), angle_rates=np.zeros(2))
+    obs = env.unwrapped._observation(st)
+    assert obs.dtype == np.float32 and env.observation_space.contains(obs)
+    assert obs[0] == 0.0 and obs[1] == np.float32(OBS_BOUND) and obs[3] == np.float32(-OBS_BOUND)
+    # the DCM entries: x is NaN (0), y inf (the bound); roll angle 1e9 clipped to the bound
+    assert obs[6] == 0.0 and obs[7] == np.float32(OBS_BOUND) and obs[10] == np.float32(OBS_BOUND)
+    env.close()
