@@ -4,9 +4,12 @@
 
 Runs the scenario single-threaded without recording, once per tracker (``tracking.controller``),
 and Gymnasium's ``Humanoid-v5`` in the same run for scale (this machine is shared: compare the
-ratio, not the raw number). Reports simulated seconds per wall second and where the time goes:
-NMPC solves (their own timers), MuJoCo physics (``mj_step1`` + ``mj_step2``, timed by wrapping
-them), the whole-body QP (its solves, timed the same way), and the rest (references, IK, Python).
+ratio, not the raw number). Reports simulated seconds per wall second, the best of ``--repeats``
+plain runs in one process (the first builds the NMPC's problem structures, which the later ones
+share), and where the time goes, from one more run with timers: NMPC solves (their own timers),
+MuJoCo physics (``mj_step1`` + ``mj_step2``, timed by wrapping them), the whole-body QP (its
+solves, timed the same way), and the rest (references, IK, Python). The timers cost time of their
+own, so the breakdown's wall time (``timed_wall_s``) exceeds the plain runs'.
 """
 
 from __future__ import annotations
@@ -46,9 +49,25 @@ class _TimedMujoco:
         self.calls += 1
 
 
-def measure(name: str, tracker: str) -> dict:
+def _scenario(name: str, tracker: str):
     sc = load_scenario(name)
-    sc = sc.model_copy(update={"tracking": {**sc.tracking, "controller": tracker}})
+    return sc.model_copy(update={"tracking": {**sc.tracking, "controller": tracker}})
+
+
+def plain_run(name: str, tracker: str) -> dict:
+    """One closed-loop run without timers: its wall time and real-time factor."""
+    sc = _scenario(name, tracker)
+    start = time.perf_counter()
+    sim = coman_simulation.ComanSimulation(sc, record=False)
+    while sim.time < sc.duration - 1e-9 and not sim.fell:
+        sim.control_step()
+    wall = time.perf_counter() - start
+    return {"simulated_s": sim.time, "wall_s": wall, "realtime_factor": sim.time / wall, "fell": sim.fell}
+
+
+def measure(name: str, tracker: str) -> dict:
+    """One run with timers around the NMPC, the physics and the whole-body QP."""
+    sc = _scenario(name, tracker)
     timed = _TimedMujoco()
     coman_simulation.mujoco = timed
     try:
@@ -73,8 +92,8 @@ def measure(name: str, tracker: str) -> dict:
         wall = time.perf_counter() - start
     finally:
         coman_simulation.mujoco = mujoco
-    return {"scenario": name, "tracker": tracker, "simulated_s": sim.time, "wall_s": wall,
-            "realtime_factor": sim.time / wall, "fell": sim.fell, "nmpc_s": solve_ms / 1e3, "physics_s": timed.seconds,
+    return {"scenario": name, "tracker": tracker, "simulated_s": sim.time, "timed_wall_s": wall,
+            "fell": sim.fell, "nmpc_s": solve_ms / 1e3, "physics_s": timed.seconds,
             "mj_steps": timed.calls, "wbc_qp_s": qp["s"], "wbc_solves": qp["n"],
             "wbc_us_per_solve": 1e6 * qp["s"] / qp["n"] if qp["n"] else None,
             "rest_s": wall - solve_ms / 1e3 - timed.seconds - qp["s"]}
@@ -106,8 +125,10 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     rows = []
     for tracker in args.trackers.split(","):
-        runs = [measure(args.scenario, tracker) for _ in range(args.repeats)]
-        rows.append(max(runs, key=lambda r: r["realtime_factor"]))
+        runs = [plain_run(args.scenario, tracker) for _ in range(args.repeats)]
+        best = max(runs, key=lambda r: r["realtime_factor"])
+        rows.append({"scenario": args.scenario, "tracker": tracker, **best,
+                     "first_run_wall_s": runs[0]["wall_s"], **measure(args.scenario, tracker)})
     human = max((humanoid_v5() for _ in range(args.repeats)), key=lambda r: r["realtime_factor"])
     for r in rows:
         r["ratio_to_humanoid_v5"] = r["realtime_factor"] / human["realtime_factor"]

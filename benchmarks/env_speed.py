@@ -2,7 +2,9 @@
 
     python -m benchmarks.env_speed [--steps 3000]
 
-Random actions, default settings, resets included. Reports env steps per second and
+Random actions, default settings, resets included, after ``--warmup`` untimed steps per env (the
+first steps load the compiled kernels from Numba's cache, about 0.3 s once per process, reported
+as ``warmup_s``). Reports env steps per second and
 simulated seconds per wall second (``env.unwrapped.dt`` per step, plus the physics a reset
 simulates: the servo tracker's 1.2 s weight shift), and each env's ratio to Humanoid-v5 measured in
 the same run. ``ComanPush-v0`` runs twice: the default tracker (the whole-body QP) and the servos.
@@ -23,10 +25,16 @@ import gymnasium as gym  # noqa: E402
 import ipf_env  # noqa: F401,E402
 
 
-def measure(env_id: str, steps: int, seed: int = 0, **kwargs) -> dict:
+def measure(env_id: str, steps: int, seed: int = 0, warmup: int = 0, **kwargs) -> dict:
     env = gym.make(env_id, **kwargs)
     env.action_space.seed(seed)
     env.reset(seed=seed)
+    start = time.perf_counter()
+    for _ in range(warmup):
+        _, _, term, trunc, _ = env.step(env.action_space.sample())
+        if term or trunc:
+            env.reset()
+    warm = time.perf_counter() - start
     start = time.perf_counter()
     # simulated time on the env's own clock: the COMAN reset simulates a 1.2 s weight shift
     clock = getattr(getattr(env.unwrapped, "sim", None), "time", None)
@@ -41,17 +49,19 @@ def measure(env_id: str, steps: int, seed: int = 0, **kwargs) -> dict:
     wall = time.perf_counter() - start
     env.close()
     return {"env": env_id, **({"kwargs": kwargs} if kwargs else {}), "steps_per_s": steps / wall,
-            "realtime_factor": simulated / wall, "dt": env.unwrapped.dt}
+            "realtime_factor": simulated / wall, "dt": env.unwrapped.dt, "warmup_steps": warmup, "warmup_s": warm}
 
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--steps", type=int, default=3000)
+    parser.add_argument("--warmup", type=int, default=100, help="untimed steps per env first")
     args = parser.parse_args(argv)
-    rows = [measure("ipf_env/IPFPush-v0", args.steps), measure("ipf_env/ComanPush-v0", args.steps),
-            measure("ipf_env/ComanPush-v0", args.steps, tracking={"controller": "servo"})]
+    n, w = args.steps, args.warmup
+    rows = [measure("ipf_env/IPFPush-v0", n, warmup=w), measure("ipf_env/ComanPush-v0", n, warmup=w),
+            measure("ipf_env/ComanPush-v0", n, warmup=w, tracking={"controller": "servo"})]
     try:
-        human = measure("Humanoid-v5", args.steps)
+        human = measure("Humanoid-v5", n, warmup=w)
         for r in rows:
             r["ratio_to_humanoid_v5"] = r["realtime_factor"] / human["realtime_factor"]
         rows.append(human)

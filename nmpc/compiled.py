@@ -177,16 +177,17 @@ def take_step(X, z, T, free, block_index, block_starts, rule_min):
 
 @jit
 def sample_plan(pos, vel, u, q, tau):
-    """:meth:`nmpc.plan.Plan.sample` within interval ``q``, ``tau`` after its start:
+    """:meth:`nmpc.plan.Plan.sample` within interval ``q``, ``tau`` after its start, as the rows
+    of one (3, n) array (one array to return to Python, not three):
     ``pos[q] + vel[q] tau + 0.5 u[q] tau^2``, ``vel[q] + u[q] tau``, ``u[q]``."""
     n = pos.shape[1]
-    p, v, a = np.empty(n), np.empty(n), np.empty(n)
+    out = np.empty((3, n))
     for c in range(n):
         ac = u[q, c]
-        p[c] = pos[q, c] + vel[q, c] * tau + 0.5 * ac * tau * tau
-        v[c] = vel[q, c] + ac * tau
-        a[c] = ac
-    return p, v, a
+        out[0, c] = pos[q, c] + vel[q, c] * tau + 0.5 * ac * tau * tau
+        out[1, c] = vel[q, c] + ac * tau
+        out[2, c] = ac
+    return out
 
 
 @jit

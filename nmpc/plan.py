@@ -100,4 +100,5 @@ class Plan:
         """
         pos, vel, u = self._interval_starts
         q = self.interval(elapsed)
-        return sample_plan(pos, vel, u, q, elapsed - q * self.dt)
+        out = sample_plan(pos, vel, u, q, elapsed - q * self.dt)
+        return out[0], out[1], out[2]

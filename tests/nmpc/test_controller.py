@@ -155,3 +155,25 @@ def test_controllers_share_structures_without_changing_plans(finite_config, walk
     other = finite_config.model_copy(update={"limits": finite_config.limits.model_copy(
         update={"step_x": finite_config.limits.step_x.model_copy(update={"high": 0.2})})})
     assert NMPC(other, walking_gait)._shared is not first._shared
+
+
+def test_plan_sample_integrates_the_planned_accelerations(finite_config, walking_gait):
+    """Plan.sample is eq. 2 in continuous time: from the measured state, each interval's constant
+    acceleration integrated in closed form up to the sampled instant, past the horizon the last
+    one held."""
+    ctl = NMPC(finite_config, walking_gait)
+    st, support = initial_state(finite_config, walking_gait)
+    plan = ctl.solve(st, ctl.gait_state(0.0, support, 0), 0.0)
+    u = plan.inputs  # (N_h, 5)
+    dt, n_h = plan.dt, u.shape[0]
+    for target in (0.0, 0.037, 0.1, 0.55, 0.999, n_h * dt + 0.13):
+        x = np.concatenate([st.com, st.angles])
+        v = np.concatenate([st.com_vel, st.angle_rates])
+        t, k = 0.0, 0
+        while t < target - 1e-12:
+            d = target - t if k == n_h - 1 else min(dt, target - t)
+            x, v, t, k = x + v * d + 0.5 * u[k] * d * d, v + u[k] * d, t + d, k + 1
+        pos, vel, acc = plan.sample(target)
+        np.testing.assert_allclose(pos, x, rtol=0, atol=1e-12, err_msg=f"position at {target}")
+        np.testing.assert_allclose(vel, v, rtol=0, atol=1e-12, err_msg=f"velocity at {target}")
+        np.testing.assert_array_equal(acc, u[min(int(target / dt + 1e-9), n_h - 1)])
