@@ -359,3 +359,68 @@ def interval_starts(x0, v0, u, dt):
             incr = vel[i, c] * dt + 0.5 * u[i, c] * dt * dt
             ci = incr if i == 0 else ci + incr
     return pos, vel
+
+
+@jit
+def scaled_hessian(H, free, n):
+    """:class:`nmpc.mpc_qp._ScaledBounds`' first half: ``Hf = H[free][:, free]`` (``free`` the flat
+    indices of that block, ``n`` its size), ``D = 1 / sqrt(max(diag(Hf), 1e-300))`` and the
+    scaled ``D[:, None] * Hf * D[None, :]`` (each entry ``(D_i H_ij) D_j``, NumPy's order)."""
+    flat = H.ravel()
+    D = np.empty(n)
+    for i in range(n):
+        D[i] = 1.0 / np.sqrt(max(flat[free[i * n + i]], 1e-300))
+    S = np.empty((n, n))
+    for i in range(n):
+        for j in range(n):
+            S[i, j] = (D[i] * flat[free[i * n + j]]) * D[j]
+    return D, S
+
+
+@jit
+def scaled_bound_rows(D, R_inv, lo_pos, hi_pos):
+    """Its second half, after ``R^-1``: ``T = D[:, None] * R^-1`` (Fortran-ordered), the bound rows ``-T[lo_pos]`` and
+    ``T[hi_pos]`` with their norms (``np.linalg.norm(axis=1)``) and divided by them."""
+    n = D.shape[0]
+    Tt = np.empty((n, n))  # T is Fortran-ordered, as NumPy's broadcast of the Fortran-ordered R^-1 gives
+    for i in range(n):
+        for j in range(n):
+            Tt[j, i] = D[i] * R_inv[i, j]
+    T = Tt.T
+    lo = np.empty((lo_pos.shape[0], n))
+    for r in range(lo_pos.shape[0]):
+        for j in range(n):
+            lo[r, j] = -T[lo_pos[r], j]
+    hi = np.empty((hi_pos.shape[0], n))
+    for r in range(hi_pos.shape[0]):
+        for j in range(n):
+            hi[r, j] = T[hi_pos[r], j]
+    lo_norm, hi_norm = row_norms(lo), row_norms(hi)
+    for r in range(lo.shape[0]):
+        for j in range(n):
+            lo[r, j] = lo[r, j] / lo_norm[r]
+    for r in range(hi.shape[0]):
+        for j in range(n):
+            hi[r, j] = hi[r, j] / hi_norm[r]
+    return T, lo_norm, hi_norm, lo, hi
+
+
+@jit
+def builder_rows(A, T, lo_rows, hi_rows, n_cop):
+    """:class:`nmpc.mpc_qp.QPBuilder`'s constant rows: ``AT = A @ T`` normalised by
+    ``max(norm(AT, axis=1), 1e-300)``, stacked under the bound rows as ``[lo; hi; AT; -AT]``, with
+    ``n_cop`` rows left for the CoP linearisation. Returns (the norms, G)."""
+    AT = np.dot(A, T)
+    lin_norm = row_norms(AT)
+    for r in range(lin_norm.shape[0]):
+        lin_norm[r] = max(lin_norm[r], 1e-300)
+    n_lo, n_hi, n_lin, n = lo_rows.shape[0], hi_rows.shape[0], AT.shape[0], T.shape[1]
+    G = np.empty((n_lo + n_hi + 2 * n_lin + n_cop, n))
+    G[:n_lo] = lo_rows
+    G[n_lo:n_lo + n_hi] = hi_rows
+    for r in range(n_lin):
+        for j in range(n):
+            v = AT[r, j] / lin_norm[r]
+            G[n_lo + n_hi + r, j] = v
+            G[n_lo + n_hi + n_lin + r, j] = -v
+    return lin_norm, G

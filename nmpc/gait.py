@@ -178,18 +178,19 @@ def gait_state(gait: GaitConfig, time_in_gait: float, support: np.ndarray, n_fut
         elapsed = max(float(elapsed if elapsed is not None else 0.0), 0.0)
     support = np.asarray(support, dtype=float).reshape(3)
     refs = np.empty((n_future + 1, 3))
-    prev = support.copy()
+    px, py = support[:2].tolist()  # as floats: the same arithmetic as on the array's entries
+    xs = []
     for j in range(n_future + 1):
         k = n + 1 + j
         side_prev = gait.side(k - 1)
-        x = prev[0] + gait.step_length
+        x = px + gait.step_length
         z = gait.height_at(x) if gait.terrain else gait.height(k)
-        prev = np.array([x, prev[1] - side_prev * gait.step_width, z])
-        refs[j] = prev
-    heights = np.array(
-        [com_height + gait.com_height_offset(support[0])]
-        + [com_height + gait.com_height_offset(r[0]) for r in refs]
-    )
+        py = py - side_prev * gait.step_width
+        refs[j] = (x, py, z)
+        xs.append(x)
+        px = x
+    heights = np.array([com_height + gait.com_height_offset(float(support[0]))]
+                       + [com_height + gait.com_height_offset(x) for x in xs])
     return GaitState(n, t_rem, support, gait.side(n), refs, heights, elapsed)
 
 

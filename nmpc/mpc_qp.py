@@ -33,7 +33,7 @@ import numpy as np
 import qpsolvers
 from scipy.linalg.lapack import dtrtrs
 
-from .compiled import build_scaled_qp, take_step
+from .compiled import build_scaled_qp, builder_rows, scaled_bound_rows, scaled_hessian, take_step
 from .exceptions import ConfigError
 from .mpc_problem import MPCProblem, ProblemStructure
 
@@ -68,6 +68,7 @@ class _QPIndex:
         self.keep_hi = (ub[free] < _OPEN_BOUND) | is_d1[free]
         self.lo_idx = free[self.keep_lo]
         self.hi_idx = free[self.keep_hi]
+        self.keep_lo_pos, self.keep_hi_pos = np.nonzero(self.keep_lo)[0], np.nonzero(self.keep_hi)[0]
         # structures with equal free variables and kept bounds share a weight set's scaling
         self.bounds_key = (free.tobytes(), self.keep_lo.tobytes(), self.keep_hi.tobytes())
 
@@ -77,21 +78,17 @@ class _ScaledBounds:
     with ``D = diag(H)^(-1/2)`` and ``D H D = R^T R``, and the normalised bound rows in ``w``."""
 
     def __init__(self, H: np.ndarray, ix: _QPIndex) -> None:
-        Hf = H.take(ix.free_square).reshape(ix.n_free, ix.n_free)
-        D = 1.0 / np.sqrt(np.maximum(np.diag(Hf), 1e-300))
-        R = np.linalg.cholesky(D[:, None] * Hf * D[None, :]).T  # D H D = R^T R
+        # Hf = H[free][:, free], D = diag(Hf)^(-1/2), D Hf D (compiled: nmpc/compiled.py)
+        D, DHD = scaled_hessian(H, ix.free_square, ix.n_free)
+        R = np.linalg.cholesky(DHD).T  # D H D = R^T R
         # dX_free = T w, T = D R^-1: LAPACK's trtrs as scipy.linalg.solve_triangular calls it (R is
         # Fortran-ordered), without its input validation
         R_inv, info = dtrtrs(R, ix.identity, lower=0, trans=0, unitdiag=0)
         if info != 0:
             raise np.linalg.LinAlgError(f"the scaled cost Hessian's Cholesky factor is singular (trtrs info {info})")
-        self.T = T = D[:, None] * R_inv
-        rows_lo = -T[ix.keep_lo]
-        rows_hi = T[ix.keep_hi]
-        self.lo_norm = np.linalg.norm(rows_lo, axis=1)
-        self.hi_norm = np.linalg.norm(rows_hi, axis=1)
-        self.lo_rows = rows_lo / self.lo_norm[:, None]
-        self.hi_rows = rows_hi / self.hi_norm[:, None]
+        # T, the bound rows -T[keep_lo] and T[keep_hi], their norms, normalised (compiled)
+        self.T, self.lo_norm, self.hi_norm, self.lo_rows, self.hi_rows = scaled_bound_rows(
+            D, R_inv, ix.keep_lo_pos, ix.keep_hi_pos)
 
 
 class QPBuilder:
@@ -132,16 +129,9 @@ class QPBuilder:
         self.P = ix.identity
         self._lo_idx, self._hi_idx = ix.lo_idx, ix.hi_idx
         self._lo_norm, self._hi_norm = scaled.lo_norm, scaled.hi_norm
-        AT = A @ T
-        self._lin_norm = np.maximum(np.linalg.norm(AT, axis=1), 1e-300)
-        AT /= self._lin_norm[:, None]
-        n_lo, n_hi, n_lin = len(scaled.lo_rows), len(scaled.hi_rows), AT.shape[0]
-        self.G = np.empty((n_lo + n_hi + 2 * n_lin + self._nq, n))
-        self.G[:n_lo] = scaled.lo_rows
-        self.G[n_lo: n_lo + n_hi] = scaled.hi_rows
-        self.G[n_lo + n_hi: n_lo + n_hi + n_lin] = AT
-        self.G[n_lo + n_hi + n_lin: n_lo + n_hi + 2 * n_lin] = -AT
-        self._cop_row0 = n_lo + n_hi + 2 * n_lin
+        # G = [lo rows; hi rows; AT; -AT; CoP rows (per iterate)], AT = A T with normalised rows
+        self._lin_norm, self.G = builder_rows(A, T, scaled.lo_rows, scaled.hi_rows, self._nq)
+        self._cop_row0 = len(scaled.lo_rows) + len(scaled.hi_rows) + 2 * A.shape[0]
         self._h = np.empty(self.G.shape[0])
 
     def build(self, problem: MPCProblem, X: np.ndarray) -> qpsolvers.Problem:

@@ -110,3 +110,39 @@ def test_cost_hessian_kernel_is_the_numpy_expression(finite_config, walking_gait
             ref[lay.foothold(axis), lay.foothold(axis)] = weight * np.eye(lay.n_f)
         ref[lay.slack, lay.slack] = w.lambda_xi * np.eye(4)
         assert np.array_equal(cost_hessian(cfg, lay, pred), ref)
+
+
+def test_scaling_kernels_are_the_numpy_expressions(pushed_problem, rng):
+    """The QP scaling of a weight set (``sqp.scale``: ``T = D R^-1``, ``D H D = R^T R``), its bound
+    rows and a builder's constant rows, from the compiled kernels, equal the NumPy expressions bit
+    for bit, for Table II and for random log-weights (a scheduler changes them every step); and T
+    scales the cost to the identity (``T^T H T = I``)."""
+    from scipy.linalg.lapack import dtrtrs
+
+    from nmpc.cost import cost_hessian
+    from nmpc.prediction import PredictionMatrices
+
+    p = pushed_problem
+    ix = p.structure.cache["qp_index"]
+    cfg = p.config
+    pred = PredictionMatrices.build(cfg.horizon.dt, cfg.horizon.n_samples)
+    names = list(cfg.weights.as_dict())
+    for trial in range(4):
+        factors = {} if trial == 0 else {k: 10.0 ** rng.uniform(-2, 2) for k in names}
+        H = cost_hessian(cfg.with_weights(cfg.weights.scaled(factors)), p.layout, pred)
+        b = QPBuilder(p.structure, H)
+        free = ix.free
+        Hf = H[np.ix_(free, free)]
+        D = 1.0 / np.sqrt(np.maximum(np.diag(Hf), 1e-300))
+        R = np.linalg.cholesky(D[:, None] * Hf * D[None, :]).T
+        T = D[:, None] * dtrtrs(R, np.eye(len(free)), lower=0, trans=0, unitdiag=0)[0]
+        assert np.array_equal(b.T, T) and b.T.flags["F_CONTIGUOUS"] == T.flags["F_CONTIGUOUS"]
+        lo, hi = -T[ix.keep_lo], T[ix.keep_hi]
+        assert np.array_equal(b._lo_norm, np.linalg.norm(lo, axis=1))
+        assert np.array_equal(b._hi_norm, np.linalg.norm(hi, axis=1))
+        AT = ix.A_free @ T
+        norm = np.maximum(np.linalg.norm(AT, axis=1), 1e-300)
+        AT /= norm[:, None]
+        G = np.vstack([lo / np.linalg.norm(lo, axis=1)[:, None], hi / np.linalg.norm(hi, axis=1)[:, None], AT, -AT])
+        assert np.array_equal(b._lin_norm, norm) and np.array_equal(b.G[:b._cop_row0], G)
+        np.testing.assert_allclose(T.T @ Hf @ T, np.eye(len(free)), atol=1e-9)
