@@ -2,7 +2,8 @@
 
     python -m benchmarks.env_speed [--steps 3000]
 
-Random actions, default settings, resets included, after ``--warmup`` untimed steps per env (the
+Random actions (new cost weights every step, as a learned scheduler gives; ``ComanPush-v0`` also
+with action 0, the configured NMPC), default settings, resets included, after ``--warmup`` untimed steps per env (the
 first steps load the compiled kernels from Numba's cache, about 0.3 s once per process, reported
 as ``warmup_s``). Reports env steps per second and
 simulated seconds per wall second (``env.unwrapped.dt`` per step, plus the physics a reset
@@ -21,17 +22,22 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")
 os.environ.setdefault("MUJOCO_GL", "egl")
 
 import gymnasium as gym  # noqa: E402
+import numpy as np  # noqa: E402
 
 import ipf_env  # noqa: F401,E402
 
 
-def measure(env_id: str, steps: int, seed: int = 0, warmup: int = 0, **kwargs) -> dict:
+def measure(env_id: str, steps: int, seed: int = 0, warmup: int = 0, zero_action: bool = False, **kwargs) -> dict:
+    """``zero_action``: every step action 0 (the configured NMPC, Table II: its QP builders are
+    kept), instead of random actions (new weights every step, as a learned scheduler gives)."""
     env = gym.make(env_id, **kwargs)
     env.action_space.seed(seed)
     env.reset(seed=seed)
+    zero = np.zeros(env.action_space.shape, dtype=env.action_space.dtype)
+    act = (lambda: zero) if zero_action else env.action_space.sample
     start = time.perf_counter()
     for _ in range(warmup):
-        _, _, term, trunc, _ = env.step(env.action_space.sample())
+        _, _, term, trunc, _ = env.step(act())
         if term or trunc:
             env.reset()
     warm = time.perf_counter() - start
@@ -40,7 +46,7 @@ def measure(env_id: str, steps: int, seed: int = 0, warmup: int = 0, **kwargs) -
     clock = getattr(getattr(env.unwrapped, "sim", None), "time", None)
     simulated = 0.0
     for _ in range(steps):
-        _, _, term, trunc, _ = env.step(env.action_space.sample())
+        _, _, term, trunc, _ = env.step(act())
         simulated += env.unwrapped.dt
         if term or trunc:
             env.reset()
@@ -48,7 +54,8 @@ def measure(env_id: str, steps: int, seed: int = 0, warmup: int = 0, **kwargs) -
                 simulated += env.unwrapped.sim.time  # the reset's simulated seconds
     wall = time.perf_counter() - start
     env.close()
-    return {"env": env_id, **({"kwargs": kwargs} if kwargs else {}), "steps_per_s": steps / wall,
+    return {"env": env_id, **({"kwargs": kwargs} if kwargs else {}), "actions": "zero" if zero_action else "random",
+            "steps_per_s": steps / wall,
             "realtime_factor": simulated / wall, "dt": env.unwrapped.dt, "warmup_steps": warmup, "warmup_s": warm}
 
 
@@ -59,6 +66,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     n, w = args.steps, args.warmup
     rows = [measure("ipf_env/IPFPush-v0", n, warmup=w), measure("ipf_env/ComanPush-v0", n, warmup=w),
+            measure("ipf_env/ComanPush-v0", n, warmup=w, zero_action=True),
             measure("ipf_env/ComanPush-v0", n, warmup=w, tracking={"controller": "servo"})]
     try:
         human = measure("Humanoid-v5", n, warmup=w)

@@ -139,6 +139,7 @@ class WholeBodyProblem:
             ub = np.where(self.upper[:n] < INF, self.upper[:n], np.inf)
             x = solve_qp(self.P, self.q, G[keep], h[keep], self.A[eq] if eq.any() else None,
                          self.upper[n:][eq] if eq.any() else None, lb=lb, ub=ub, solver=solver)
-        # a NaN or an infinity in x makes its sum non-finite (so does a sum past 1e308, which no
-        # solution of this problem reaches); cheaper than NumPy's isfinite().all() on 50 entries
-        return x if x is not None and math.isfinite(np.add.reduce(x)) else None
+        # a NaN or an infinity in x makes x.x non-finite (so does an entry beyond 1e154, which no
+        # solution of this problem reaches: accelerations and forces); one BLAS dot, cheaper than
+        # NumPy's isfinite().all() on 50 entries
+        return x if x is not None and math.isfinite(x.dot(x)) else None
