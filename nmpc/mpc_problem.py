@@ -302,6 +302,18 @@ def _channel_weights(w, kind: str) -> np.ndarray:
     return np.array([getattr(w, f"{kind}_{c}") for c in ("cx", "cy", "cz", "theta_r", "theta_p")])
 
 
+_LAST_VECTORS: list = [None, None, None]  # (weights, CoP config, their arrays): the last ones asked for
+
+
+def _config_vectors(w, cop) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """alpha and beta of the channels and the CoP bounds as arrays, kept for the last (immutable)
+    weights and CoP config: a controller asks for the same ones at every solve until its weights change."""
+    if _LAST_VECTORS[0] is not w or _LAST_VECTORS[1] is not cop:
+        _LAST_VECTORS[:] = [w, cop, (_channel_weights(w, "alpha"), _channel_weights(w, "beta"),
+                                     np.array(cop.x.as_tuple()), np.array(cop.y.as_tuple()))]
+    return _LAST_VECTORS[2]
+
+
 def build_problem(config: NMPCConfig, gait: GaitConfig, structure: ProblemStructure, H: np.ndarray,
                   pred: PredictionMatrices, state: IPFState, gait_state: GaitState,
                   planned_footholds: np.ndarray | None, previous_landing: np.ndarray | None,
@@ -348,12 +360,12 @@ def build_problem(config: NMPCConfig, gait: GaitConfig, structure: ProblemStruct
     cop_cfg = config.cop
     # the cost gradient, the linear rows' bounds (height band around its reference) and the CoP
     # constants of eq. 17, compiled (nmpc/compiled.py: the NumPy expressions, bit for bit)
+    alpha, beta, cop_x, cop_y = _config_vectors(w, cop_cfg)  # read only by the kernel
     g, lo, hi, l0, b0, c0 = problem_vectors(
-        xhat, com_ref, pred.P_ps, pred.P_pu, pred.P_vs, pred.P_vu, pred.S_ps, _channel_weights(w, "alpha"),
-        _channel_weights(w, "beta"), lay.n_total, fh_ref[:, 0].copy(), fh_ref[:, 1].copy(), w.delta_dx, w.delta_dy,
+        xhat, com_ref, pred.P_ps, pred.P_pu, pred.P_vs, pred.P_vu, pred.S_ps, alpha,
+        beta, lay.n_total, fh_ref[:, 0].copy(), fh_ref[:, 1].copy(), w.delta_dx, w.delta_dy,
         structure.lin_state_x, structure.lin_has_state, structure.lin_state_channel, structure.lin_bounds,
-        structure.height_rows, structure.e_start, support,
-        np.array(cop_cfg.x.as_tuple()), np.array(cop_cfg.y.as_tuple()), g0)
+        structure.height_rows, structure.e_start, support, cop_x, cop_y, g0)
     i_sx = rows["step_x"].start
     lo[i_sx] += support[0]  # first foothold relative to the support
     hi[i_sx] += support[0]
