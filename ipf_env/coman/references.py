@@ -9,7 +9,7 @@ import numpy as np
 
 from ipf_env.coman.ik import roll_pitch
 from ipf_env.coman.model import OTHER
-from ipf_env.coman.tracking import quintic_step, swing_height
+from ipf_env.coman.tracking import quintic_step_xy, swing_height
 
 if TYPE_CHECKING:
     from ipf_env.coman.simulation import ComanSimulation
@@ -31,9 +31,7 @@ def joint_targets(sim: ComanSimulation, t: float, dt: float) -> np.ndarray:
         psi = (phase - tc.hold_fraction) / (1.0 - tc.hold_fraction)
         remaining_xy = max((1.0 - tc.settle_fraction) * swing_T - psi * swing_T + dt, 0.0)
         sw = sim.swing
-        for k in (0, 1):
-            sw.pos[k], sw.vel[k], sw.acc[k] = quintic_step(sw.pos[k], sw.vel[k], sw.acc[k], float(target[k]),
-                                                           remaining_xy, dt)
+        quintic_step_xy(sw.pos, sw.vel, sw.acc, target, remaining_xy, dt)
         z0 = sw.start[2]
         z1 = float(target[2]) + sim.ix.ankle_to_sole - tc.touchdown_depth
         z = swing_height(min(psi / tc.swing_land_fraction, 1.0), z0, z1, tc.lift)

@@ -127,6 +127,7 @@ class QPTracker:
         self._tau = np.zeros(m.nu)
         self._no_qdd = np.zeros(m.nu)
         self._solved_at = 0
+        self._cop = np.zeros(3)
         self._ctrl_of = None
         self._ctrl_view = None
 
@@ -176,9 +177,10 @@ class QPTracker:
             touching = tuple(s for s, bit in (("L", 1), ("R", 2)) if down & bit
                              and (s == stance or not tc.hold_fraction <= sim.phase < tc.landing_phase))
         cop = None
-        if not self.qp.point_feet:  # the plan's CoP of this interval, on the support
-            k = plan.interval(elapsed)
-            cop = np.array([plan.cop[k, 0], plan.cop[k, 1], sim.support[2]])
+        if not self.qp.point_feet:  # the plan's CoP of this interval, on the support (a buffer the QP reads)
+            cop = self._cop
+            cop[:2] = plan.cop[plan.interval(elapsed)]
+            cop[2] = sim.support[2]
         tau = self.qp.torques(d, stance, swing, pos, vel, acc, sim.ankle_target[swing], sim.ik_ticks * sim.h,
                               sim.tracker.q_target, touching, cop)
         if tau is None:

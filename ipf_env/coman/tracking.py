@@ -124,6 +124,15 @@ def quintic_step(p: float, v: float, a: float, target: float, remaining: float, 
     return x, xv, xa
 
 
+@njit(cache=True, error_model="numpy")
+def quintic_step_xy(pos: np.ndarray, vel: np.ndarray, acc: np.ndarray, target: np.ndarray, remaining: float,
+                    dt: float) -> None:
+    """:func:`quintic_step` along x and y, in place on the swing foot's (2,) arrays, towards
+    ``target[:2]`` (one call from Python instead of two)."""
+    for k in range(2):
+        pos[k], vel[k], acc[k] = quintic_step(pos[k], vel[k], acc[k], target[k], remaining, dt)
+
+
 @dataclass
 class SwingFoot:
     """Commanded state of the swing foot's ankle (world frame)."""

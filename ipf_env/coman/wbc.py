@@ -228,11 +228,12 @@ class WholeBodyQP:
         self._task_jacs = {}
         for sw in ("L", "R"):
             st = OTHER[sw]
+            # (the swing foot's rotation and its ankle's translation in one call: a body's rotational
+            # Jacobian and its derivative do not depend on the point)
             self._task_jacs[sw] = [
                 (None, rows[0:3], None, dots[0:3], d.xpos[ix.torso_body], ix.torso_body),
                 (None, rows[3:6], None, dots[3:6], d.xpos[ix.root_body], ix.root_body),
-                (None, rows[6:9], None, dots[6:9], d.xpos[fb[sw]], fb[sw]),
-                (rows[9:12], None, dots[9:12], None, d.site_xpos[ix.ankle_site[sw]], fb[sw]),
+                (rows[9:12], rows[6:9], dots[9:12], dots[6:9], d.site_xpos[ix.ankle_site[sw]], fb[sw]),
                 (None, rows[12:15], None, dots[12:15], d.xpos[fb[st]], fb[st]),
             ]
         self._ankle = {s: d.site_xpos[ix.ankle_site[s]] for s in ("L", "R")}
@@ -284,7 +285,7 @@ class WholeBodyQP:
             jac(m, d, Jp, Jr, o, body)
             jac_dot(m, d, dJp, dJr, o, body)
         n_rows = 15 if self.point_feet or stance not in feet else 12
-        for Jp, Jr, dJp, dJr, point, body in self._task_jacs[swing][:n_rows // 3]:
+        for Jp, Jr, dJp, dJr, point, body in self._task_jacs[swing][:n_rows // 3 - 1]:
             jac(m, d, Jp, Jr, point, body)
             jac_dot(m, d, dJp, dJr, point, body)
         # swing ankle on its trajectory; its target moves once per IK period ``dt``: the velocity
@@ -315,7 +316,7 @@ class WholeBodyQP:
         self._x = x
         self._n_stance_points = (1 if self.point_feet else 4) if feet and feet[0] == stance else 0
         self.last_qdd = x[:self.nv]
-        return layout.T @ x + layout.t
+        return layout.T.dot(x) + layout.t  # (dot: the same BLAS gemv as @, less dispatch)
 
     @property
     def last_force(self) -> np.ndarray:

@@ -160,10 +160,13 @@ class PushRecoveryEnv(gym.Env):
         out_of_time = self.sim.time >= self.config.episode_duration - 1e-9
         episode_end = fell or out_of_time
         st = self.sim.plant_state()
+        # sums of two squares as floats: the same operations as NumPy's sum of two entries
+        ex, ey = (st.com_vel[:2] - self._v_ref).tolist()
+        roll, pitch = st.angles.tolist()
         terms = {
             "alive": 0.0 if fell else self.config.alive_bonus,
-            "velocity": -self.config.velocity_weight * float(np.sum((st.com_vel[:2] - self._v_ref) ** 2)),
-            "upright": -self.config.upright_weight * float(np.sum(st.angles**2)),
+            "velocity": -self.config.velocity_weight * (ex * ex + ey * ey),
+            "upright": -self.config.upright_weight * (roll * roll + pitch * pitch),
             "action": -self.config.action_weight * float(np.mean(a**2)),
             "fall": -self.config.fall_penalty if fell else 0.0,
         }
