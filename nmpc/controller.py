@@ -26,8 +26,12 @@ from .sqp import solve_sqp
 #: per configuration by (exact time remaining, side); the configurations least recently used
 #: beyond _MAX_SHARED_CONFIGS are dropped.
 _SHARED_STRUCTURES: dict[tuple, dict[tuple[float, int], ProblemStructure]] = {}
-_MAX_SHARED_CONFIGS = 16
-_MAX_SHARED_STRUCTURES = 2048  # per configuration (a table that grows past it starts again)
+_MAX_SHARED_CONFIGS = 4
+# per configuration (about 0.22 MB each): a table that grows past it starts again. Fixed timing
+# uses 32 on the shipped configs; adaptive timing meets hundreds of distinct remaining times
+# (724 in 3000 random-action steps of ComanPush-v0), so the bound keeps the shared part under
+# about 60 MB per configuration (what a controller keeps for itself is its own cache)
+_MAX_SHARED_STRUCTURES = 256
 
 
 def _shared_structures(config: NMPCConfig, gait: GaitConfig) -> dict[tuple[float, int], ProblemStructure]:
@@ -36,7 +40,7 @@ def _shared_structures(config: NMPCConfig, gait: GaitConfig) -> dict[tuple[float
     if table is None:
         table = {}
         while len(_SHARED_STRUCTURES) >= _MAX_SHARED_CONFIGS:
-            _SHARED_STRUCTURES.pop(next(iter(_SHARED_STRUCTURES)))
+            _SHARED_STRUCTURES.pop(next(iter(_SHARED_STRUCTURES)), None)
     _SHARED_STRUCTURES[key] = table  # most recently used last
     return table
 

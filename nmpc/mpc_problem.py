@@ -302,16 +302,19 @@ def _channel_weights(w, kind: str) -> np.ndarray:
     return np.array([getattr(w, f"{kind}_{c}") for c in ("cx", "cy", "cz", "theta_r", "theta_p")])
 
 
-_LAST_VECTORS: list = [None, None, None]  # (weights, CoP config, their arrays): the last ones asked for
+_LAST_VECTORS: list = [(None, None, None)]  # [(weights, CoP config, their arrays)]: the last ones asked for
 
 
 def _config_vectors(w, cop) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """alpha and beta of the channels and the CoP bounds as arrays, kept for the last (immutable)
-    weights and CoP config: a controller asks for the same ones at every solve until its weights change."""
-    if _LAST_VECTORS[0] is not w or _LAST_VECTORS[1] is not cop:
-        _LAST_VECTORS[:] = [w, cop, (_channel_weights(w, "alpha"), _channel_weights(w, "beta"),
-                                     np.array(cop.x.as_tuple()), np.array(cop.y.as_tuple()))]
-    return _LAST_VECTORS[2]
+    weights and CoP config: a controller asks for the same ones at every solve until its weights
+    change. (One tuple read and written whole: a thread never sees another one's arrays.)"""
+    last_w, last_cop, arrays = _LAST_VECTORS[0]
+    if last_w is not w or last_cop is not cop:
+        arrays = (_channel_weights(w, "alpha"), _channel_weights(w, "beta"),
+                  np.array(cop.x.as_tuple()), np.array(cop.y.as_tuple()))
+        _LAST_VECTORS[0] = (w, cop, arrays)
+    return arrays
 
 
 def build_problem(config: NMPCConfig, gait: GaitConfig, structure: ProblemStructure, H: np.ndarray,

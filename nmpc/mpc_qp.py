@@ -201,6 +201,9 @@ def solve_qp(qp: qpsolvers.Problem, backend: str) -> tuple[np.ndarray | None, st
             if x is None or not np.isfinite(x).all():
                 return None, "infeasible or failed"
             return x, "solved"
+        # the scaled QP's P is the identity its structure shares with every builder (and controller):
+        # another backend gets its own copy, in case it writes into its inputs
+        qp = qpsolvers.Problem(np.array(qp.P), qp.q, qp.G, qp.h, lb=qp.lb, ub=qp.ub)
         if backend in _SPARSE_ONLY:
             from scipy import sparse
 

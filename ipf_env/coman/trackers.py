@@ -175,7 +175,7 @@ class QPTracker:
             tc = sim.tracking
             down = self._feet_down  # the feet with a contact now, as bits (L 1, R 2): before_step's
             touching = tuple(s for s, bit in (("L", 1), ("R", 2)) if down & bit
-                             and (s == stance or not tc.hold_fraction <= sim.phase < tc.landing_phase))
+                             and (s == stance or (ph := sim.phase) < tc.hold_fraction or ph >= tc.landing_phase))
         cop = None
         if not self.qp.point_feet:  # the plan's CoP of this interval, on the support (a buffer the QP reads)
             cop = self._cop
