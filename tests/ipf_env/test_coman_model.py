@@ -152,3 +152,29 @@ def test_derivation_detects_a_changed_model(tmp_path):
     changed.body_mass[1] += 1e-3
     a, b = model_arrays(shipped), model_arrays(changed)
     assert [k for k in a if not np.allclose(a[k], b[k], rtol=1e-9, atol=1e-12)] == ["body_mass"]
+
+
+def test_rotational_jacobians_do_not_depend_on_the_point(rng):
+    """The whole-body QP takes a body's rotational Jacobian and its time derivative from the call that
+    gives the translational ones at another point (the swing foot at its ankle site): MuJoCo's rows
+    are bit for bit those at the body's origin, and the rotational velocity they give is MuJoCo's
+    own (mj_objectVelocity) at a random state."""
+    model, data = load("scene.xml")
+    data.qpos[:] = model.key_qpos[0]
+    data.qpos[7:] += rng.uniform(-0.3, 0.3, model.nq - 7)
+    data.qvel[:] = rng.standard_normal(model.nv)
+    mujoco.mj_forward(model, data)
+    nv = model.nv
+    for name in ("LFoot", "RFoot", "Waist", "DWYTorso"):
+        body = model.body(name).id
+        point = data.xpos[body] + rng.uniform(-0.2, 0.2, 3)
+        jr0, jr1, jdr0, jdr1 = (np.zeros((3, nv)) for _ in range(4))
+        jp, jdp = np.zeros((3, nv)), np.zeros((3, nv))
+        mujoco.mj_jac(model, data, None, jr0, data.xpos[body], body)
+        mujoco.mj_jac(model, data, jp, jr1, point, body)
+        mujoco.mj_jacDot(model, data, None, jdr0, data.xpos[body], body)
+        mujoco.mj_jacDot(model, data, jdp, jdr1, point, body)
+        assert np.array_equal(jr0, jr1) and np.array_equal(jdr0, jdr1)
+        vel = np.zeros(6)  # [rotation, translation], world frame
+        mujoco.mj_objectVelocity(model, data, mujoco.mjtObj.mjOBJ_BODY, body, vel, 0)
+        np.testing.assert_allclose(jr1 @ data.qvel, vel[:3], atol=1e-10)
