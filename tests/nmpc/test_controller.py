@@ -177,3 +177,21 @@ def test_plan_sample_integrates_the_planned_accelerations(finite_config, walking
         np.testing.assert_allclose(pos, x, rtol=0, atol=1e-12, err_msg=f"position at {target}")
         np.testing.assert_allclose(vel, v, rtol=0, atol=1e-12, err_msg=f"velocity at {target}")
         np.testing.assert_array_equal(acc, u[min(int(target / dt + 1e-9), n_h - 1)])
+
+
+def test_problem_vectors_follow_the_weights_of_each_call(finite_config, walking_gait):
+    """build_problem keeps the channel-weight arrays of the last weights it saw: alternating two
+    weight sets (alpha and beta rescaled) gives each its own cost gradient, bit for bit the one of a
+    first call, and the two differ."""
+    from tests.conftest import problem_at
+
+    st, _ = initial_state(finite_config, walking_gait)
+    other = finite_config.with_weights(finite_config.weights.scaled({"alpha_cx": 50.0, "beta_cy": 7.0}))
+    g = {}
+    for _ in range(2):
+        for name, cfg in (("table2", finite_config), ("other", other)):
+            _, p = problem_at(cfg, walking_gait, 0.3, st)
+            if name in g:
+                assert np.array_equal(p.g, g[name])
+            g[name] = p.g.copy()
+    assert not np.array_equal(g["table2"], g["other"])
