@@ -192,7 +192,7 @@ def sample_plan(pos, vel, u, q, tau):
 
 @jit
 def cost_hessian_blocks(n_total, n_h, n_f, channel_weights, PtP, VtV, foothold_weights, slack_start, slack_weight):
-    """:func:`nmpc.mpc_problem.cost_hessian`: per channel ``c`` (rows ``c n_h ..``) the block
+    """:func:`nmpc.cost.cost_hessian`: per channel ``c`` (rows ``c n_h ..``) the block
     ``alpha_c PtP + beta_c VtV + gamma_c I`` (``channel_weights[c] = alpha, beta, gamma``), the
     foothold x and y blocks ``delta I`` after the five channels, ``lambda_xi I`` on the slacks."""
     H = np.zeros((n_total, n_total))
@@ -378,6 +378,21 @@ def scaled_hessian(H, free, n):
 
 
 @jit
+def _normalised_rows(T, pos, sign):
+    """``sign * T[pos]`` (``-T`` exactly for -1) and those rows divided by their norms, with the norms."""
+    n = T.shape[1]
+    rows = np.empty((pos.shape[0], n))
+    for r in range(pos.shape[0]):
+        for j in range(n):
+            rows[r, j] = sign * T[pos[r], j]
+    norm = row_norms(rows)
+    for r in range(rows.shape[0]):
+        for j in range(n):
+            rows[r, j] = rows[r, j] / norm[r]
+    return rows, norm
+
+
+@jit
 def scaled_bound_rows(D, R_inv, lo_pos, hi_pos):
     """Its second half, after ``R^-1``: ``T = D[:, None] * R^-1`` (Fortran-ordered), the bound rows ``-T[lo_pos]`` and
     ``T[hi_pos]`` with their norms (``np.linalg.norm(axis=1)``) and divided by them."""
@@ -387,21 +402,8 @@ def scaled_bound_rows(D, R_inv, lo_pos, hi_pos):
         for j in range(n):
             Tt[j, i] = D[i] * R_inv[i, j]
     T = Tt.T
-    lo = np.empty((lo_pos.shape[0], n))
-    for r in range(lo_pos.shape[0]):
-        for j in range(n):
-            lo[r, j] = -T[lo_pos[r], j]
-    hi = np.empty((hi_pos.shape[0], n))
-    for r in range(hi_pos.shape[0]):
-        for j in range(n):
-            hi[r, j] = T[hi_pos[r], j]
-    lo_norm, hi_norm = row_norms(lo), row_norms(hi)
-    for r in range(lo.shape[0]):
-        for j in range(n):
-            lo[r, j] = lo[r, j] / lo_norm[r]
-    for r in range(hi.shape[0]):
-        for j in range(n):
-            hi[r, j] = hi[r, j] / hi_norm[r]
+    lo, lo_norm = _normalised_rows(T, lo_pos, -1.0)
+    hi, hi_norm = _normalised_rows(T, hi_pos, 1.0)
     return T, lo_norm, hi_norm, lo, hi
 
 

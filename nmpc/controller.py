@@ -14,7 +14,7 @@ from .cost import cost_hessian
 from .exceptions import ConfigError, InvalidStateError
 from .gait import GaitConfig, GaitState, dcm_offset_bounds_x, dcm_offset_bounds_y, gait_state, n_future_footholds
 from .model import IPFState
-from .mpc_problem import DecisionLayout, MPCProblem, ProblemStructure, build_problem, build_structure
+from .mpc_problem import DecisionLayout, MPCProblem, ProblemStructure, build_problem, build_structure, weight_vectors
 from .mpc_qp import QPBuilder, check_backend
 from .plan import Plan
 from .prediction import PredictionMatrices
@@ -79,6 +79,7 @@ class NMPC:
         self.layout = DecisionLayout(config.horizon.n_samples, self.n_f)
         self.pred = PredictionMatrices.build(dt, config.horizon.n_samples)
         self.H = cost_hessian(config, self.layout, self.pred)
+        self._vectors = weight_vectors(config)  # what build_problem reads of the weights, with H
         # per (time remaining in us, side): the structure, its QP builder and the weight set it was
         # built for (set_weights starts a new one; builders of older sets are rebuilt when used)
         self._structures: dict[tuple[int, int], tuple[ProblemStructure, QPBuilder | None, int]] = {}
@@ -107,6 +108,7 @@ class NMPC:
             return
         self.config = self.config.with_weights(weights)
         self.H = cost_hessian(self.config, self.layout, self.pred)
+        self._vectors = weight_vectors(self.config)
         # the QP builders depend on H: rebuilt lazily, for the structures actually used
         self._weight_set += 1
         self._scaled = {}
@@ -242,7 +244,7 @@ class NMPC:
             if landing is not None:
                 landing[2] = refs[0, 2]
         problem = build_problem(self.config, self.gait, structure, self.H, self.pred, state, gs,
-                                footholds, landing, self.replan_period)
+                                footholds, landing, self.replan_period, self._vectors)
         sqp = self.config.sqp
         result = solve_sqp(problem, X0, builder, sqp.max_iterations, sqp.tolerance, sqp.termination,
                            self.backend)

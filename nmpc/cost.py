@@ -9,6 +9,14 @@ from .config import NMPCConfig
 from .layout import DecisionLayout
 from .prediction import PredictionMatrices
 
+#: the five channels of eq. 4, in the decision vector's order
+CHANNELS = ("cx", "cy", "cz", "theta_r", "theta_p")
+
+
+def channel_weights(w, kind: str) -> np.ndarray:
+    """``alpha``, ``beta`` or ``gamma`` of the five channels (:data:`CHANNELS`)."""
+    return np.array([getattr(w, f"{kind}_{c}") for c in CHANNELS])
+
 
 def cost_hessian(config: NMPCConfig, layout: DecisionLayout, pred: PredictionMatrices) -> np.ndarray:
     """H of eq. 4: per channel ``alpha P_pu^T P_pu + beta P_vu^T P_vu + gamma I``.
@@ -17,8 +25,7 @@ def cost_hessian(config: NMPCConfig, layout: DecisionLayout, pred: PredictionMat
     get none here.
     """
     w = config.weights
-    names = ("cx", "cy", "cz", "theta_r", "theta_p")
-    channel = np.array([[getattr(w, f"{k}_{name}") for k in ("alpha", "beta", "gamma")] for name in names])
+    channel = np.column_stack([channel_weights(w, k) for k in ("alpha", "beta", "gamma")])
     PtP, VtV = pred.gram
     assert layout.acc(4).stop == layout.foothold(0).start and layout.foothold(1).start == layout.foothold(0).stop
     return cost_hessian_blocks(layout.n_total, layout.n_h, layout.n_f, channel, PtP, VtV,

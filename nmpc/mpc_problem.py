@@ -32,6 +32,7 @@ import numpy as np
 from .compiled import problem_vectors
 from .config import NMPCConfig
 from .cop_constraints import CopConstraints
+from .cost import channel_weights
 from .gait import GaitConfig, GaitState, dcm_offset_bounds_x, dcm_offset_bounds_y, n_future_footholds
 from .layout import ConstraintRows, DecisionLayout
 from .model import IPFState
@@ -297,30 +298,19 @@ def _intersect(a: tuple[float, float], b: tuple[float, float]) -> tuple[float, f
     return p, p
 
 
-def _channel_weights(w, kind: str) -> np.ndarray:
-    """``alpha`` or ``beta`` of the five channels (c_x, c_y, c_z, theta_r, theta_p)."""
-    return np.array([getattr(w, f"{kind}_{c}") for c in ("cx", "cy", "cz", "theta_r", "theta_p")])
-
-
-_LAST_VECTORS: list = [(None, None, None)]  # [(weights, CoP config, their arrays)]: the last ones asked for
-
-
-def _config_vectors(w, cop) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """alpha and beta of the channels and the CoP bounds as arrays, kept for the last (immutable)
-    weights and CoP config: a controller asks for the same ones at every solve until its weights
-    change. (One tuple read and written whole: a thread never sees another one's arrays.)"""
-    last_w, last_cop, arrays = _LAST_VECTORS[0]
-    if last_w is not w or last_cop is not cop:
-        arrays = (_channel_weights(w, "alpha"), _channel_weights(w, "beta"),
-                  np.array(cop.x.as_tuple()), np.array(cop.y.as_tuple()))
-        _LAST_VECTORS[0] = (w, cop, arrays)
-    return arrays
+def weight_vectors(config: NMPCConfig) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """What :func:`build_problem` reads of the weights and the CoP box as arrays: alpha and beta of
+    the five channels, the CoP bounds (low, high) along x and y. A controller computes them with its
+    cost Hessian, once per weight set."""
+    w, cop = config.weights, config.cop
+    return (channel_weights(w, "alpha"), channel_weights(w, "beta"), np.array(cop.x.as_tuple()),
+            np.array(cop.y.as_tuple()))
 
 
 def build_problem(config: NMPCConfig, gait: GaitConfig, structure: ProblemStructure, H: np.ndarray,
                   pred: PredictionMatrices, state: IPFState, gait_state: GaitState,
                   planned_footholds: np.ndarray | None, previous_landing: np.ndarray | None,
-                  replan_period: float) -> MPCProblem:
+                  replan_period: float, vectors: tuple | None = None) -> MPCProblem:
     """Fill in the state- and reference-dependent vectors of the problem.
 
     Args:
@@ -328,6 +318,7 @@ def build_problem(config: NMPCConfig, gait: GaitConfig, structure: ProblemStruct
             as the far boundaries of the CoM reference (eq. 8); reference footholds if None.
         previous_landing: the landing point planned at the previous tick for the next
             foothold; bounds its change to ``landing_speed * replan_period``.
+        vectors: :func:`weight_vectors` of ``config`` (computed here if None).
     """
     lay = structure.layout
     n_h, n_f = lay.n_h, lay.n_f
@@ -360,10 +351,9 @@ def build_problem(config: NMPCConfig, gait: GaitConfig, structure: ProblemStruct
     com_ref = np.column_stack([xy_ref, z_ref])
     fh_ref = refs[:n_f]
     rows = structure.rows
-    cop_cfg = config.cop
     # the cost gradient, the linear rows' bounds (height band around its reference) and the CoP
     # constants of eq. 17, compiled (nmpc/compiled.py: the NumPy expressions, bit for bit)
-    alpha, beta, cop_x, cop_y = _config_vectors(w, cop_cfg)  # read only by the kernel
+    alpha, beta, cop_x, cop_y = weight_vectors(config) if vectors is None else vectors  # read only
     g, lo, hi, l0, b0, c0 = problem_vectors(
         xhat, com_ref, pred.P_ps, pred.P_pu, pred.P_vs, pred.P_vu, pred.S_ps, alpha,
         beta, lay.n_total, fh_ref[:, 0].copy(), fh_ref[:, 1].copy(), w.delta_dx, w.delta_dy,

@@ -105,6 +105,13 @@ def level_leg_ik(p_ankle_pelvis: np.ndarray, hip: np.ndarray, L1: float, L2: flo
 
 
 @njit(cache=True, error_model="numpy")
+def waist_angles(roll: float, pitch: float, lat_axis: np.ndarray) -> np.ndarray:
+    """[WaistLat, WaistSag, WaistYaw] giving the torso a roll and pitch relative to the pelvis."""
+    q_lat = roll / lat_axis[0]
+    return np.array([q_lat, pitch, -lat_axis[2] * q_lat])
+
+
+@njit(cache=True, error_model="numpy")
 def level_body_ik(q, com_target, com_offset, roll, pitch, lat_axis, qpos_waist, ankle_l, ankle_r, hip_l, hip_r,
                   qpos_leg_l, qpos_leg_r, L1, L2) -> bool:
     """The whole-body IK of a level pelvis and level feet into ``q`` (full qpos), compiled:
@@ -113,8 +120,9 @@ def level_body_ik(q, com_target, com_offset, roll, pitch, lat_axis, qpos_waist, 
     for k in range(3):
         q[k] = com_target[k] - com_offset[k]
     q[3], q[4], q[5], q[6] = 1.0, 0.0, 0.0, 0.0
-    q_lat = roll / lat_axis[0]
-    q[qpos_waist[0]], q[qpos_waist[1]], q[qpos_waist[2]] = q_lat, pitch, -lat_axis[2] * q_lat
+    waist = waist_angles(roll, pitch, lat_axis)
+    for k in range(3):
+        q[qpos_waist[k]] = waist[k]
     pelvis = q[0:3].copy()
     sol, ok_l = level_leg_ik(ankle_l - pelvis, hip_l, L1, L2)
     for k in range(6):
@@ -124,11 +132,6 @@ def level_body_ik(q, com_target, com_offset, roll, pitch, lat_axis, qpos_waist, 
         q[qpos_leg_r[k]] = sol[k]
     return ok_l and ok_r
 
-
-def waist_angles(roll: float, pitch: float, lat_axis: np.ndarray) -> np.ndarray:
-    """[WaistLat, WaistSag, WaistYaw] giving the torso a roll and pitch relative to the pelvis."""
-    q_lat = roll / lat_axis[0]
-    return np.array([q_lat, pitch, -lat_axis[2] * q_lat])
 
 def roll_pitch(R: np.ndarray) -> tuple[float, float]:
     """Roll and pitch (ZYX Euler) of a rotation matrix."""

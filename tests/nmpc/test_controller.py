@@ -180,9 +180,9 @@ def test_plan_sample_integrates_the_planned_accelerations(finite_config, walking
 
 
 def test_problem_vectors_follow_the_weights_of_each_call(finite_config, walking_gait):
-    """build_problem keeps the channel-weight arrays of the last weights it saw: alternating two
-    weight sets (alpha and beta rescaled) gives each its own cost gradient, bit for bit the one of a
-    first call, and the two differ."""
+    """build_problem reads the weights of each call: alternating two weight sets (alpha and beta
+    rescaled) gives each its own cost gradient, bit for bit the one of a first call, and the two
+    differ."""
     from tests.conftest import problem_at
 
     st, _ = initial_state(finite_config, walking_gait)
