@@ -234,10 +234,10 @@ class TimingConfig(_Frozen):
     trigger_slack: float = Field(1e-3, ge=0.0, description="largest |CoP slack| of the nominal plan above which "
                                                            "the others are tried, m")
     swing_speed: float | None = Field(
-        None, gt=0.0, description="m/s; with a swing foot position in the gait state (a robot's), the first landing "
-                                  "point stays within swing_speed * t_rem of it along x and y, so that a shorter step "
-                                  "cannot plan a landing its swing cannot reach; None: no limit (the IPF plants' "
-                                  "support switches to any foothold in the step range)")
+        None, gt=0.0, description="m/s; with a swing foot position in the gait state (the robot's, or the reduced "
+                                  "plant's with its own swing_speed), the first landing point stays within "
+                                  "swing_speed * t_rem of it along x and y, so that a shorter step cannot plan a "
+                                  "landing its swing cannot reach; None: no limit")
 
     @model_validator(mode="after")
     def _ordered(self) -> TimingConfig:

@@ -8,6 +8,7 @@ from typing import Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
+from ipf_env.ipf.plant import PlantConfig
 from ipf_env.scenarios.config import Scenario
 from ipf_env.scenarios.pushes import Push
 from nmpc.config import WEIGHT_NAMES, validate
@@ -59,6 +60,9 @@ class PushEnvConfig(BaseModel):
     tracking: dict[str, Any] = Field(
         default_factory=dict, description="ComanPush: COMAN tracking options (TrackingConfig), e.g. "
                                           "{'controller': 'servo'}; default the whole-body QP")
+    plant_options: PlantConfig = Field(
+        PlantConfig(), description="IPFPush: options of the reduced plant (ipf_env.ipf.plant.PlantConfig), "
+                                          "e.g. {'swing_speed': 1.5}")
     render_width: int = Field(480, ge=64, le=2048)
     render_height: int = Field(360, ge=64, le=2048)
 
@@ -87,6 +91,10 @@ class PushEnvConfig(BaseModel):
             raise ValueError(f"push_duration_range must be > 0, got {self.push_duration_range}")
         if self.push_force_range[0] < 0.0:
             raise ValueError(f"push_force_range must be >= 0, got {self.push_force_range}")
+        if self.plant == "coman" and self.plant_options != PlantConfig():
+            raise ValueError(f"plant_options = {self.plant_options.model_dump(exclude_defaults=True)} are the reduced "
+                             "plant's; plant 'coman' "
+                             "takes tracking options instead")
         return self
 
     @property
@@ -119,7 +127,8 @@ class PushEnvConfig(BaseModel):
             overrides = COMAN_POINT_FEET["nmpc_overrides"]
             tracking = {**COMAN_POINT_FEET["tracking"], **tracking}
         return Scenario(name="push_env", nmpc=nmpc, nmpc_overrides=overrides, plant=self.plant, duration=duration,
-                        gait=gait, replan_period=self.replan_period, tracking=tracking)
+                        gait=gait, replan_period=self.replan_period, tracking=tracking,
+                        plant_options=self.plant_options)
 
 
 #: Point feet on the robot: the settings of the shipped ``coman_passage_point_feet`` scenario (hard

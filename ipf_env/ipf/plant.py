@@ -46,8 +46,19 @@ class PlantConfig(BaseModel):
     sole_y: Interval | None = Field(None, description="real sole along y about the ankle, m")
     fall_distance: float = Field(0.35, gt=0.0, description="horizontal CoM-to-support distance that counts as a fall, m")
     fall_height: float = Field(0.25, gt=0.0, description="CoM height above the support below which the robot fell, m")
+    swing_speed: float | None = Field(
+        None, gt=0.0, description="m/s; a swing foot that lifts where the previous support was and travels towards "
+                                  "the plan's foothold at most this fast along x and along y, from the step's start; "
+                                  "the support switches to where it is when the step ends (None: to the plan's "
+                                  "foothold, wherever it is, as in the paper)")
 
 
+def swing_reach(foot: np.ndarray, target: np.ndarray, speed: float, duration: float) -> np.ndarray:
+    """Where a foot at ``foot`` (x, y) is after ``duration`` s moving towards ``target`` at most ``speed`` m/s
+    along each axis (it stops on the target)."""
+    step = speed * duration
+    d = target - foot
+    return np.where(np.abs(d) <= step, target, foot + np.clip(d, -step, step))
 
 
 @dataclass

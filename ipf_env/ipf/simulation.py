@@ -7,12 +7,13 @@ the same code. :func:`run_ipf` runs a whole scenario.
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Sequence
 
 import numpy as np
 from tqdm.auto import tqdm
 
-from ipf_env.ipf.plant import IPFPlant
+from ipf_env.ipf.plant import IPFPlant, swing_reach
 from ipf_env.scenarios.config import COMAN_SOLE_X, COMAN_SOLE_Y, Scenario
 from ipf_env.scenarios.protocol import ticks
 from ipf_env.scenarios.pushes import Push, force_at
@@ -91,6 +92,8 @@ class IPFSimulation:
                             gait.height_at(sc.start_x) if gait.terrain else gait.height(0)])
         com0, vel0 = periodic_initial_state(gait, cfg.model.omega, support, cfg.model.com_height)
         self.plant.reset(com0, vel0, support)
+        # the other foot, where the first swing lifts (used with plant_options.swing_speed)
+        self.swing_foot = np.array([sc.start_x, -support[1]])
         self._push_ticks = sorted({int(round(p.time / self.h)) for p in self.pushes}
                                   | {int(round(p.end / self.h)) for p in self.pushes})
         self.tick = 0
@@ -147,6 +150,9 @@ class IPFSimulation:
         plant = self.plant
         t = self.time
         gs = self.clock.gait_state(ctl, t, plant.support, self.step_index, self.tick)
+        swing_speed = self.scenario.plant_options.swing_speed
+        if swing_speed is not None and self.clock.adaptive and ctl.config.timing.swing_speed is not None:
+            gs = dataclasses.replace(gs, swing_foot=self.swing_foot.copy())
         plan = ctl.solve(self.measured_state(), gs, t)
         self.plan = plan
         self.clock.follow(plan, self.tick)  # adaptive timing: the support switches when the plan's step ends
@@ -168,6 +174,8 @@ class IPFSimulation:
             cmd = plant._commands
             desired = cmd.cop[min(plant._k, cmd.n_steps - 1)]
             self.cop = plant.step(force, nxt - tick)
+            if swing_speed is not None:
+                self.swing_foot = swing_reach(self.swing_foot, plan.footholds[0, :2], swing_speed, (nxt - tick) * self.h)
             self.cop_support = plant.support.copy()
             self.max_cop_clamp = max(self.max_cop_clamp, float(np.max(np.abs(desired - self.cop))))
             self.tick = nxt
@@ -183,14 +191,21 @@ class IPFSimulation:
         st = self.plant.state
         plan = self.plan
         landing = plan.footholds[0].copy()
+        planned = landing.copy()
+        if self.scenario.plant_options.swing_speed is not None:
+            landing[:2] = self.swing_foot  # where the swing got to
+            self.swing_foot = self.plant.support[:2].copy()  # the stance foot lifts next
         dcm_end = st.com[:2] + st.com_vel[:2] / self.omega - landing[:2]
         bounds = plan.dcm_bounds
         out = np.maximum(bounds[:, 0] - dcm_end, dcm_end - bounds[:, 1])
-        self.steps.append({
+        step = {
             "index": self.step_index, "t_end": self.time, "support": self.plant.support.tolist(),
-            "landing": landing.tolist(), "dcm_offset": dcm_end.tolist(), "dcm_bounds": bounds.tolist(),
+            "landing": planned.tolist(), "dcm_offset": dcm_end.tolist(), "dcm_bounds": bounds.tolist(),
             "violation_m": float(max(out.max(), 0.0)),
-        })
+        }
+        if self.scenario.plant_options.swing_speed is not None:
+            step["landed"] = landing.tolist()
+        self.steps.append(step)
         self.plant.switch_support(landing)
         self.step_index += 1
         self.clock.next_step(self.tick)
