@@ -55,3 +55,37 @@ def test_sweep_sends_the_pushes_and_seeds_of_tuning_sweep(monkeypatch):
                 ts.run_cell(spec, "hand-tuned", f, d, p)
     assert len(seen["harness"]) == 8 * 2 * 3
     assert seen["harness"] == seen["tuning"]
+
+
+def test_lighter_legs_keep_the_standing_robots_mass_com_and_composite_inertia():
+    """``--leg-mass 0.25``: MuJoCo's joint-space inertia of the home posture keeps its floating-base
+    block (total mass, CoM, composite inertia of the standing robot), while every leg joint's own
+    inertia (of the bodies below it, all leg bodies; the rotor's armature aside) is a quarter of the
+    robot's."""
+    import mujoco
+
+    from benchmarks.robot_torque_limits import leg_bodies
+
+    def home_inertia(env):
+        sim = env.unwrapped.sim
+        d = mujoco.MjData(sim.model)
+        d.qpos[:] = sim.home_qpos
+        mujoco.mj_forward(sim.model, d)
+        M = np.zeros((sim.model.nv, sim.model.nv))
+        mujoco.mj_fullM(sim.model, d, M)
+        return sim.model, d, M
+
+    m0, d0, M0 = home_inertia(make_env("finite_feet", 1.0))
+    m1, d1, M1 = home_inertia(make_env("finite_feet", 1.0, leg_mass=0.25))
+    assert len(leg_bodies(m1)) == 12
+    np.testing.assert_allclose(m1.body_mass.sum(), m0.body_mass.sum(), rtol=1e-12)
+    np.testing.assert_allclose(m1.body_mass[leg_bodies(m1)].sum(), 0.25 * m0.body_mass[leg_bodies(m0)].sum(), rtol=1e-12)
+    np.testing.assert_allclose(d1.subtree_com[1], d0.subtree_com[1], atol=1e-12)
+    np.testing.assert_allclose(M1[:6, :6], M0[:6, :6], atol=1e-12)
+    for side in ("L", "R"):
+        for joint in ("HipSag", "KneeSag", "AnkSag"):
+            k = m0.joint(side + joint).dofadr[0]
+            a = m0.dof_armature[k]  # the rotor's, not the links'
+            np.testing.assert_allclose(M1[k, k] - a, 0.25 * (M0[k, k] - a), rtol=1e-9)
+    with pytest.raises(ValueError, match="--leg-mass"):
+        make_env("finite_feet", 1.0, leg_mass=0.0)
