@@ -7,8 +7,8 @@ plant (walking up the stairs and recovering the push; 120 solves). For every ins
 qpsolvers backend and N_s = 1..6 a fresh controller replays that sequence (warm-started
 from its own previous plan, as in a control loop) with ``tolerance = 0`` so that exactly
 N_s SQP iterations run (``NAME:unscaled`` runs a backend on the unpreconditioned QP, ``NAME:timing``
-the NMPC with adaptive step timing, ``timing`` of ``finite_feet_timing``: its time includes the
-candidate solves of the replans that trigger them), and we record eq. 12's value (min rule) after the last iteration
+the NMPC with adaptive step timing, ``timing`` of ``finite_feet_timing``, and ``NAME:timing_next`` that
+of ``finite_feet_timing_next``: its time includes the candidate solves of the replans that trigger them), and we record eq. 12's value (min rule) after the last iteration
 and the wall time of each solve (problem build + SQP). Writes ``DIR/table1.json``
 (``{backend: {N_s: {termination, median_ms, p90_ms, failures}}}``) and ``DIR/table1.md``.
 """
@@ -78,10 +78,10 @@ def main(argv: list[str] | None = None) -> int:
     for backend, ns in tqdm(cells, desc="Table I cells"):
         name, _, variant = backend.partition(":")
         c = cfg.with_sqp(backend=name, max_iterations=ns, tolerance=0.0, scale=variant != "unscaled")
-        if variant == "timing":
+        if variant in ("timing", "timing_next"):
             from nmpc import load_nmpc_config
 
-            c = c.model_copy(update={"timing": load_nmpc_config("finite_feet_timing").timing})
+            c = c.model_copy(update={"timing": load_nmpc_config("finite_feet_" + variant).timing})
         ctl = NMPC(c, sc.gait_with_passages(), sc.replan_period)
         times, terms, failures = [], [], 0
         for _ in range(args.passes):

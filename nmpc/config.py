@@ -233,6 +233,10 @@ class TimingConfig(_Frozen):
     candidates: int = Field(4, ge=1, le=20, description="other remaining durations tried when triggered")
     trigger_slack: float = Field(1e-3, ge=0.0, description="largest |CoP slack| of the nominal plan above which "
                                                            "the others are tried, m")
+    next_durations: tuple[float, ...] = Field(
+        (), description="durations of the step after the current one tried with every remaining time when "
+                        "triggered, s, each in [min_duration, max_duration] (the DCM-offset bounds then follow "
+                        "that step's duration); empty: later steps keep T")
     swing_speed: float | None = Field(
         None, gt=0.0, description="m/s; with a swing foot position in the gait state (the robot's, or the reduced "
                                   "plant's with its own swing_speed), the first landing point stays within "
@@ -243,6 +247,10 @@ class TimingConfig(_Frozen):
     def _ordered(self) -> TimingConfig:
         if self.max_duration < self.min_duration:
             raise ValueError(f"max_duration {self.max_duration} must be >= min_duration {self.min_duration}")
+        bad = [d for d in self.next_durations if not (self.min_duration - 1e-9 <= d <= self.max_duration + 1e-9)]
+        if bad:
+            raise ValueError(f"next_durations {list(self.next_durations)}: {bad} outside [min_duration, max_duration] = "
+                             f"[{self.min_duration}, {self.max_duration}]")
         return self
 
 

@@ -151,18 +151,20 @@ class NMPC:
         return out
 
     def _structure(self, gs: GaitState) -> tuple[ProblemStructure, QPBuilder]:
-        key = (int(round(gs.time_remaining * 1e6)), gs.side)
+        nd = gs.next_duration
+        key = (int(round(gs.time_remaining * 1e6)), gs.side) if nd is None else \
+            (int(round(gs.time_remaining * 1e6)), gs.side, int(round(nd * 1e6)))
         structure, builder, weight_set = self._structures.get(key, (None, None, -1))
         if structure is None:
             # shared by the exact remaining time (the controller's own cache is keyed to the
             # microsecond: what it builds must not depend on what other controllers built first)
-            exact = (gs.time_remaining, gs.side)
+            exact = (gs.time_remaining, gs.side) if nd is None else (gs.time_remaining, gs.side, nd)
             structure = self._shared.get(exact)
             if structure is None:
                 if len(self._shared) >= _MAX_SHARED_STRUCTURES:
                     self._shared.clear()
                 structure = self._shared[exact] = build_structure(self.config, self.gait, gs.time_remaining,
-                                                                  gs.side, self.pred)
+                                                                  gs.side, self.pred, nd)
         if builder is None or weight_set != self._weight_set:
             builder = QPBuilder(structure, self.H, self.config.sqp.scale, self._scaled)
             self._structures[key] = (structure, builder, self._weight_set)
@@ -209,16 +211,33 @@ class NMPC:
         if not timing.adaptive or plan.max_abs_slack <= timing.trigger_slack:
             return plan
         best = plan
-        candidates = self.candidate_remaining_times(gs)
-        for t_rem in candidates:
-            self.previous = previous
-            other = self._solve_one(state, dataclasses.replace(gs, time_remaining=t_rem), t)
-            if not other.fallback and (round(other.max_abs_slack, 6), other.cost) < (round(best.max_abs_slack, 6), best.cost):
-                best = other
+        remaining = self.candidate_remaining_times(gs)
+        candidates = [(t_rem, gs.next_duration) for t_rem in remaining]
+        best = self._best_of(state, gs, t, previous, candidates, best)
+        T = self.gait.step_duration
+        if timing.next_durations and best.max_abs_slack > timing.trigger_slack and gs.elapsed + gs.time_remaining >= T - 1e-9:
+            # still slack: the next step's duration too, with every remaining time (later steps keep T);
+            # only from a step of at least T, so that short steps do not plan short steps on and on
+            nexts = [None] + [d for d in timing.next_durations if abs(d - T) > 1e-9]
+            more = [(t_rem, d) for t_rem in [gs.time_remaining] + remaining for d in nexts
+                    if (t_rem, d) != (gs.time_remaining, gs.next_duration) and (t_rem, d) not in candidates]
+            best = self._best_of(state, gs, t, previous, more, best)
+            candidates += more
         self.n_solves -= len(candidates)  # one NMPC solve; the candidates are counted apart
         self.candidate_solves += len(candidates)
         best = dataclasses.replace(best, solve_time_ms=(_time.perf_counter() - start) * 1e3)
         self.previous = best
+        return best
+
+    def _best_of(self, state: IPFState, gs: GaitState, t: float, previous: Plan | None,
+                 candidates: list[tuple[float, float | None]], best: Plan) -> Plan:
+        """The plan with the least slack, then the least cost, of ``best`` and the candidates'
+        (remaining time, next step's duration), each warm-started from the same previous plan."""
+        for t_rem, d in candidates:
+            self.previous = previous
+            other = self._solve_one(state, dataclasses.replace(gs, time_remaining=t_rem, next_duration=d), t)
+            if not other.fallback and (round(other.max_abs_slack, 6), other.cost) < (round(best.max_abs_slack, 6), best.cost):
+                best = other
         return best
 
     def _solve_one(self, state: IPFState, gs: GaitState, t: float) -> Plan:
@@ -290,7 +309,8 @@ class NMPC:
             angles=pos[:, 3:], angle_acc=U[:, 3:], footholds=footholds, cop=cop, cop_support=cop_support,
             slacks=X[lay.slack].copy(), dcm_offset=dcm, dcm_bounds=problem.dcm_bounds,
             com_ref=problem.com_ref, foothold_refs=problem.foothold_refs,
-            time_remaining=problem.gait_state.time_remaining, sqp_iterations=iterations,
+            time_remaining=problem.gait_state.time_remaining, next_duration=problem.gait_state.next_duration,
+            sqp_iterations=iterations,
             termination=termination, qp_status=status, qp_failures=failures, fallback=fallback,
             solve_time_ms=elapsed_ms, cost=float(cost),
         )

@@ -99,6 +99,27 @@ def dcm_offset_bounds_x(step_x: tuple[float, float], omega: float, step_duration
     return _shrunk((step_x[0] / e, step_x[1] / e), margin, "dcm_margin_x")
 
 
+def dcm_offset_bounds_next(step_x: tuple[float, float], width: tuple[float, float], omega: float,
+                           step_duration: float, next_duration: float, side: int, margin_x: float = 0.0,
+                           margin_y: float = 0.0) -> tuple[tuple[float, float], tuple[float, float]]:
+    """DCM-offset bounds at the end of the current step when the next step lasts ``next_duration``
+    (``T_2``) and every later one ``T``: the offsets from which one step of ``T_2``, landing in the
+    step range, reaches the ``T``-periodic gait's bounds (eq. 11 and :func:`dcm_offset_bounds_y`).
+
+    With ``E_2 = exp(omega T_2)`` the LIP offset at the end of the next step is ``E_2 z`` relative
+    to its stance foot: along x ``E_2 z - s`` must lie in ``b(T)`` for some ``s`` in ``step_x``, so
+    ``z`` in ``[(s_min + b_min), (s_max + b_max)] / E_2``; along y (side-normalised, the map
+    ``u' = w - E_2 u`` of the alternating gait) ``u`` in ``[(w_min - hi), (w_max - lo)] / E_2``.
+    For ``T_2 = T`` both are the periodic bounds. Margins shrink the result, as there.
+    """
+    bx = dcm_offset_bounds_x(step_x, omega, step_duration)
+    lo, hi = dcm_offset_bounds_y(width, omega, step_duration, 1)
+    E2 = math.exp(omega * next_duration)
+    x = _shrunk(((step_x[0] + bx[0]) / E2, (step_x[1] + bx[1]) / E2), margin_x, "dcm_margin_x")
+    ylo, yhi = _shrunk(((width[0] - hi) / E2, (width[1] - lo) / E2), margin_y, "dcm_margin_y")
+    return x, ((ylo, yhi) if side > 0 else (-yhi, -ylo))
+
+
 def _shrunk(bounds: tuple[float, float], margin: float, name: str) -> tuple[float, float]:
     lo, hi = bounds[0] + margin, bounds[1] - margin
     if lo > hi:
@@ -142,6 +163,8 @@ class GaitState:
         swing_foot: where the swing foot is now (x, y), m, for a plant whose swing foot travels
             (the robot): with ``timing.swing_speed`` the landing point stays within its reach in
             the remaining time. None: it can land anywhere in the step range (the IPF plants).
+        next_duration: duration of the step after the current one, s (adaptive timing with
+            ``timing.next_durations``); None: T, as every later step.
     """
 
     step_index: int
@@ -152,6 +175,7 @@ class GaitState:
     com_height_refs: np.ndarray
     elapsed: float = 0.0
     swing_foot: np.ndarray | None = None
+    next_duration: float | None = None
 
 
 def gait_state(gait: GaitConfig, time_in_gait: float, support: np.ndarray, n_future: int,

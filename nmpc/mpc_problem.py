@@ -33,7 +33,8 @@ from .compiled import problem_vectors
 from .config import NMPCConfig
 from .cop_constraints import CopConstraints
 from .cost import channel_weights
-from .gait import GaitConfig, GaitState, dcm_offset_bounds_x, dcm_offset_bounds_y, n_future_footholds
+from .exceptions import ConfigError
+from .gait import GaitConfig, GaitState, dcm_offset_bounds_next, dcm_offset_bounds_x, dcm_offset_bounds_y, n_future_footholds
 from .layout import ConstraintRows, DecisionLayout
 from .model import IPFState
 from .prediction import PredictionMatrices
@@ -74,7 +75,8 @@ class ProblemStructure:
     acc_ub: np.ndarray
     pinned: np.ndarray  # (N_t,) variables fixed at every tick
     # eq. 7-8 at the ends of the intervals, per exact (time remaining, step duration, omega, dt)
-    com_reference: dict[tuple[float, float, float, float], ComReference]
+    com_reference: dict[tuple, ComReference]
+    next_duration: float | None = None  # the next step's duration when it is not T
     # the state term of each linear row (lin_state_x against its channel), as a gather
     lin_has_state: np.ndarray = field(init=False)
     lin_state_channel: np.ndarray = field(init=False)
@@ -89,8 +91,9 @@ class ProblemStructure:
 
 
 def build_structure(config: NMPCConfig, gait: GaitConfig, time_remaining: float, side: int,
-                    pred: PredictionMatrices) -> ProblemStructure:
-    """Assemble the cached structure for one (time remaining, side) pair."""
+                    pred: PredictionMatrices, next_duration: float | None = None) -> ProblemStructure:
+    """Assemble the cached structure for one (time remaining, side) pair (and the next step's
+    duration, when it is not T: ``timing.next_durations``)."""
     n_h, dt = config.horizon.n_samples, config.horizon.dt
     n_f = n_future_footholds(config.horizon.duration, gait.step_duration)
     lay = DecisionLayout(n_h, n_f)
@@ -101,8 +104,11 @@ def build_structure(config: NMPCConfig, gait: GaitConfig, time_remaining: float,
 
     t_start = np.arange(n_h) * dt
     t_end = t_start + dt
-    steps_start = step_index_of_times(t_start, time_remaining, T)
-    steps_end = step_index_of_times(t_end, time_remaining, T)
+    steps_start = step_index_of_times(t_start, time_remaining, T, next_duration)
+    steps_end = step_index_of_times(t_end, time_remaining, T, next_duration)
+    if steps_end.max() > n_f:
+        raise ConfigError(f"a next step of {next_duration} s puts {int(steps_end.max())} footholds in the "
+                          f"horizon, more than the {n_f} of T = {T} s: timing.next_durations must be longer")
 
     def mapping(steps: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         E = np.zeros((n_h, n_f))
@@ -139,7 +145,7 @@ def build_structure(config: NMPCConfig, gait: GaitConfig, time_remaining: float,
     # tau / I ~ 250 rad/s^2 the angle can overshoot a bound between two samples by several
     # degrees; the midpoint rows catch most of it.
     t_mid = t_start + 0.5 * dt
-    sides_mid = side * np.where(step_index_of_times(t_mid, time_remaining, T) % 2 == 0, 1, -1)
+    sides_mid = side * np.where(step_index_of_times(t_mid, time_remaining, T, next_duration) % 2 == 0, 1, -1)
     angle_rows = [(pred.P_ps[i], pred.P_pu[i], sides_end[i], f"[{i}]") for i in range(n_h)]
     angle_rows += [(*pred.rows_at_time(t_mid[i])[:2], sides_mid[i], f"[{i}.5]") for i in range(n_h)]
     for ps_i, pu_i, side_i, tag in angle_rows:  # body roll, mirrored on a right stance
@@ -155,8 +161,12 @@ def build_structure(config: NMPCConfig, gait: GaitConfig, time_remaining: float,
     # DCM offset at the end of the current step (eq. 10-11): c + cdot / omega - d_1
     ps, pu, vs, vu = pred.rows_at_time(time_remaining)
     step_x = lim.step_x.as_tuple()
-    bx = dcm_offset_bounds_x(step_x, omega, T, lim.dcm_margin_x)
-    by = dcm_offset_bounds_y(lim.step_y_later.as_tuple(), omega, T, side, lim.dcm_margin_y)
+    if next_duration is None:
+        bx = dcm_offset_bounds_x(step_x, omega, T, lim.dcm_margin_x)
+        by = dcm_offset_bounds_y(lim.step_y_later.as_tuple(), omega, T, side, lim.dcm_margin_y)
+    else:
+        bx, by = dcm_offset_bounds_next(step_x, lim.step_y_later.as_tuple(), omega, T, next_duration, side,
+                                        lim.dcm_margin_x, lim.dcm_margin_y)
     for axis, b in ((0, bx), (1, by)):
         r = np.zeros(n_t)
         r[lay.acc(axis)] = pu + vu / omega
@@ -243,8 +253,9 @@ def build_structure(config: NMPCConfig, gait: GaitConfig, time_remaining: float,
         lin_state_x=np.array(state_x), lin_channel=np.array(channel), lin_bounds=np.array(bounds),
         lin_names=tuple(names), rows=ConstraintRows.from_names(tuple(names)), cop_X=(LA, BA, CA, EA, FA), cop_sign=sign, acc_lb=lb, acc_ub=ub,
         pinned=pinned,
-        com_reference={(time_remaining, T, omega, dt): ComReference((np.arange(n_h) + 1) * dt, steps_end,
-                                                                   time_remaining, T, omega)},
+        com_reference={(time_remaining, T, omega, dt, next_duration): ComReference(
+            (np.arange(n_h) + 1) * dt, steps_end, time_remaining, T, omega, next_duration)},
+        next_duration=next_duration,
     )
 
 
@@ -338,10 +349,11 @@ def build_problem(config: NMPCConfig, gait: GaitConfig, structure: ProblemStruct
     boundary_footholds = refs[:, :2].copy()
     if planned_footholds is not None:
         boundary_footholds[:n_f] = planned_footholds[:, :2]
-    key = (t_rem, T, omega, dt)
+    key = (t_rem, T, omega, dt, structure.next_duration)
     com_reference = structure.com_reference.get(key)
     if com_reference is None:  # a structure serves the times within 1 us of its own: one per exact value
-        com_reference = ComReference((np.arange(n_h) + 1) * dt, structure.steps_end, t_rem, T, omega)
+        com_reference = ComReference((np.arange(n_h) + 1) * dt, structure.steps_end, t_rem, T, omega,
+                                     structure.next_duration)
         if len(structure.com_reference) < 16:
             structure.com_reference[key] = com_reference
     xy_ref = com_reference(state.com[:2], support[:2], boundary_footholds)

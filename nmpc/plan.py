@@ -35,6 +35,8 @@ class Plan:
         com_ref: the CoM reference of eq. 6-8 at the end of each interval, (N_h, 3).
         foothold_refs: reference footholds, (N_f, 3).
         time_remaining: time left in the current step when planned, s.
+        next_duration: the planned duration of the step after it, s (``timing.next_durations``;
+            None: T).
         sqp_iterations: QP solves that succeeded.
         termination: value of eq. 12 at the last iteration (min or max over blocks of max |dX|).
         qp_status: "converged", "max_iterations" or "failed".
@@ -71,6 +73,7 @@ class Plan:
     fallback: bool
     solve_time_ms: float
     cost: float
+    next_duration: float | None = None
 
     @property
     def inputs(self) -> np.ndarray:

@@ -15,15 +15,21 @@ import numpy as np
 from .compiled import com_reference_xy
 
 
-def step_index_of_times(times: np.ndarray, time_remaining: float, step_duration: float) -> np.ndarray:
+def step_index_of_times(times: np.ndarray, time_remaining: float, step_duration: float,
+                        next_duration: float | None = None) -> np.ndarray:
     """Index of the step containing each time (0 = current step, j = j-th future foothold).
 
-    A time exactly on a boundary belongs to the step that starts there.
+    A time exactly on a boundary belongs to the step that starts there. The step after the
+    current one lasts ``next_duration`` (None: ``step_duration``, as every later step).
     """
     times = np.asarray(times, dtype=float)
     after = times >= time_remaining - 1e-9
-    j = np.floor((times - time_remaining) / step_duration + 1e-9).astype(int) + 1
-    return np.where(after, j, 0)
+    if next_duration is None:
+        j = np.floor((times - time_remaining) / step_duration + 1e-9).astype(int) + 1
+        return np.where(after, j, 0)
+    second = times >= time_remaining + next_duration - 1e-9
+    j = np.floor((times - time_remaining - next_duration) / step_duration + 1e-9).astype(int) + 2
+    return np.where(second, j, np.where(after, 1, 0))
 
 
 def lip_boundary_reference(start: np.ndarray, end: np.ndarray, support: np.ndarray, duration: np.ndarray,
@@ -50,14 +56,19 @@ class ComReference:
     """
 
     def __init__(self, sample_times: np.ndarray, steps: np.ndarray, time_remaining: float, step_duration: float,
-                 omega: float) -> None:
+                 omega: float, next_duration: float | None = None) -> None:
         steps = np.asarray(steps)
         self.steps = steps
         self._next = steps + 1  # clipped to the supports given, per call
         self._prev = np.maximum(steps - 1, 0)
         self._current = (steps == 0)[:, None]
-        seg_start = np.where(steps == 0, 0.0, time_remaining + (steps - 1) * step_duration)
-        duration = np.where(steps == 0, time_remaining, step_duration)[:, None]
+        if next_duration is None:
+            seg_start = np.where(steps == 0, 0.0, time_remaining + (steps - 1) * step_duration)
+            duration = np.where(steps == 0, time_remaining, step_duration)[:, None]
+        else:  # the step after the current one lasts next_duration
+            seg_start = np.where(steps == 0, 0.0, np.where(steps == 1, time_remaining,
+                                                           time_remaining + next_duration + (steps - 2) * step_duration))
+            duration = np.where(steps == 0, time_remaining, np.where(steps == 1, next_duration, step_duration))[:, None]
         t = (np.asarray(sample_times, dtype=float) - seg_start)[:, None]
         self._hyperbolic = (np.cosh(omega * duration), np.sinh(omega * duration), np.cosh(omega * t),
                             np.sinh(omega * t))

@@ -10,6 +10,7 @@ step's duration (:meth:`StepClock.set_cap`). Times are in physics ticks of the g
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 from nmpc.gait import GaitState
@@ -25,12 +26,14 @@ class StepClock:
     end: int = 0
     cap: int | None = None  # longest duration of the current step, ticks (None: no cap)
     cap_floor: int = 1  # a capped step still lasts this long after the tick the cap applies at
+    next_duration: float | None = None  # the latest plan's duration of the next step, s (None: T)
 
     def __post_init__(self) -> None:
         self.reset()
 
     def reset(self) -> None:
         self.start, self.end = 0, self.step_ticks
+        self.next_duration = None
 
     @property
     def duration(self) -> float:
@@ -53,7 +56,10 @@ class StepClock:
             self.end = min(self.end, max(self.start + self.cap, tick + self.cap_floor))
         if not self.adaptive:
             return controller.gait_state(t, support, step_index)
-        return controller.gait_state(t, support, step_index, self.remaining(tick), (tick - self.start) * self.h)
+        gs = controller.gait_state(t, support, step_index, self.remaining(tick), (tick - self.start) * self.h)
+        if self.next_duration is not None:  # as the last plan of this step planned it
+            gs = dataclasses.replace(gs, next_duration=self.next_duration)
+        return gs
 
     def set_cap(self, duration: float | None, floor: float) -> None:
         """Adaptive timing: the current (and every later) step lasts at most ``duration`` s, but never
@@ -65,10 +71,13 @@ class StepClock:
         """Adaptive timing: the current step ends where the new plan says (never before the next tick)."""
         if self.adaptive:
             self.end = tick + max(int(round(plan.time_remaining / self.h)), 1)
+            self.next_duration = plan.next_duration
 
     def due(self, tick: int) -> bool:
         return tick >= self.end
 
     def next_step(self, tick: int) -> None:
-        """The next step starts at ``tick`` with the nominal duration."""
-        self.start, self.end = tick, tick + self.step_ticks
+        """The next step starts at ``tick`` with the nominal duration (or the one the last plan gave it)."""
+        n = self.step_ticks if self.next_duration is None else max(int(round(self.next_duration / self.h)), 1)
+        self.start, self.end = tick, tick + n
+        self.next_duration = None

@@ -122,3 +122,34 @@ def test_the_robot_plans_its_landing_within_reach_of_its_swing_foot():
         assert seen > 50
         excess[v] = worst
     assert excess[0.8] <= 1e-6 and excess[None] > 0.01, excess  # the bound is what holds the landing
+
+
+def test_a_planned_next_step_duration_is_what_the_plant_starts_the_next_step_with():
+    """``timing.next_durations``: under a 250 N push forward-left at 2.2 s the pushed step is cut short
+    and its last plan gives the next step 0.2 s, which the plant then executes; every step starts
+    with what the last plan before it said (``Plan.next_duration``, None: T; its own replans may
+    re-time it after that) and stays in the bounds; unpushed the gait keeps T with no candidate
+    solve."""
+    overrides = {"nmpc_overrides": {"timing": {"next_durations": [0.2, 0.4]}}}
+    calm = IPFSimulation(stepping("finite_feet_timing").model_copy(update=overrides), record=False)
+    run(calm, 6.0)
+    np.testing.assert_allclose(durations(calm), 0.8, atol=1e-9)
+    assert calm.controller.candidate_solves == 0
+
+    a = math.radians(45.0)
+    push = {"time": 2.2, "duration": 0.1, "force": [250.0 * math.cos(a), 250.0 * math.sin(a), 0.0]}
+    sim = IPFSimulation(stepping("finite_feet_timing", pushes=[push]).model_copy(update=overrides), record=False)
+    last_next, started = {}, {}
+    while sim.time < 6.0 - 1e-9 and not sim.fell:
+        index = sim.step_index
+        sim.control_step()
+        last_next[index] = sim.plan.next_duration  # this control step's plan was made in step `index`
+        if sim.step_index != index:
+            started[sim.step_index] = (sim.clock.end - sim.clock.start) * sim.h  # as the new step starts
+    assert not sim.fell
+    d = durations(sim)
+    tc = sim.controller.config.timing
+    assert np.all(d >= tc.min_duration - 1e-9) and np.all(d <= tc.max_duration + 1e-9)
+    assert last_next[2] == pytest.approx(0.2) and d[3] == pytest.approx(0.2) and d[2] < 0.8
+    for i, duration in started.items():
+        assert duration == pytest.approx(last_next[i - 1] or 0.8, abs=1e-9)

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from nmpc.gait import GaitConfig, dcm_offset_bounds_x, dcm_offset_bounds_y, gait_state, n_future_footholds
+from nmpc.gait import GaitConfig, dcm_offset_bounds_next, dcm_offset_bounds_x, dcm_offset_bounds_y, gait_state, n_future_footholds
 
 OMEGA = math.sqrt(9.81 / 0.4668)
 
@@ -132,20 +132,22 @@ def lip_closed_form(y: float, v: float, p: float, T: float) -> tuple[float, floa
     return p + (y - p) * ch + v * sh / OMEGA, (y - p) * OMEGA * sh + v * ch
 
 
-def viable(b0: float, side: int, step: tuple[float, float], T: float, lateral: bool, n: int = 30) -> bool:
+def viable(b0: float, side: int, step: tuple[float, float], T: float, lateral: bool, n: int = 30,
+           first: float | None = None) -> bool:
     """Whether a DCM offset ``b0`` at the end of a step of stance ``side`` can be kept bounded.
 
     The robot lands on the next foot (at 0, the DCM ``b0`` away, at rest on it) and keeps
     stepping with steps inside ``step`` (lateral: the width towards the other side; sagittal:
     the length), each chosen greedily to bring the next offset closest to the nominal one. For
     an expanding 1-D system with an interval of inputs, greedy-towards-an-interior-point keeps
-    every viable state viable, so this decides viability exactly (up to the ``n`` steps).
+    every viable state viable, so this decides viability exactly (up to the ``n`` steps). ``first``:
+    the duration of the first of those steps (the others last T).
     """
     E = math.exp(OMEGA * T)
     y, v, foot = b0, 0.0, 0.0
     side = -side  # now standing on the next foot
-    for _ in range(n):
-        y, v = lip_closed_form(y, v, foot, T)
+    for i in range(n):
+        y, v = lip_closed_form(y, v, foot, first if (i == 0 and first is not None) else T)
         dcm = y + v / OMEGA
         if lateral:  # next foot at foot - side * w; nominal offset side * w0 / (1 + E)
             target = side * 0.145 / (1 + E)
@@ -191,3 +193,23 @@ def test_sagittal_bounds_are_the_exact_viability_limits(T):
     nominal = 0.15 / (E - 1)
     assert viability_edge(nominal, hi + 0.5, 1, step, T, False) == pytest.approx(hi, abs=1e-8)
     assert viability_edge(nominal, lo - 0.5, 1, step, T, False) == pytest.approx(lo, abs=1e-8)
+
+
+@pytest.mark.parametrize("T2", [0.3, 0.5, 0.8])
+@pytest.mark.parametrize("side", [1, -1])
+def test_bounds_before_a_shorter_next_step_are_the_exact_viability_limits(T2, side):
+    """With the next step lasting T2 and the later ones T = 0.8 s (``timing.next_durations``), the
+    DCM-offset bounds at the end of the current step are the edges of the set from which a bounded
+    gait exists (LIP closed form, greedy steps), along x and along y; for T2 = T they are eq. 10-11."""
+    T, step, width = 0.8, (-0.2, 0.3), (0.11, 0.3452)
+    (xlo, xhi), (ylo, yhi) = dcm_offset_bounds_next(step, width, OMEGA, T, T2, side)
+    mid_y, mid_x = 0.5 * (ylo + yhi), 0.5 * (xlo + xhi)  # inside, if the bounds are right (checked by viable)
+    assert viability_edge(mid_y, yhi + 0.5, side, width, T, True, 30, T2) == pytest.approx(yhi, abs=1e-8)
+    assert viability_edge(mid_y, ylo - 0.5, side, width, T, True, 30, T2) == pytest.approx(ylo, abs=1e-8)
+    assert viability_edge(mid_x, xhi + 0.5, 1, step, T, False, 30, T2) == pytest.approx(xhi, abs=1e-8)
+    assert viability_edge(mid_x, xlo - 0.5, 1, step, T, False, 30, T2) == pytest.approx(xlo, abs=1e-8)
+    if T2 == T:
+        assert (xlo, xhi) == pytest.approx(dcm_offset_bounds_x(step, OMEGA, T), abs=1e-15)
+        assert (ylo, yhi) == pytest.approx(dcm_offset_bounds_y(width, OMEGA, T, side), abs=1e-15)
+    else:  # a quicker next step catches larger offsets
+        assert xhi > dcm_offset_bounds_x(step, OMEGA, T)[1] and yhi - ylo > np.diff(dcm_offset_bounds_y(width, OMEGA, T, side))[0]

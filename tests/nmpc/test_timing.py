@@ -21,6 +21,11 @@ def test_shipped_timing_configs_are_table_ii_plus_timing():
         a, b = load_nmpc_config(base), load_nmpc_config(f"{base}_timing")
         assert not a.timing.adaptive and b.timing.adaptive
         assert a.model_dump(exclude={"name", "timing"}) == b.model_dump(exclude={"name", "timing"})
+        assert b.timing.next_durations == ()
+    a, b = load_nmpc_config("finite_feet_timing"), load_nmpc_config("finite_feet_timing_next")
+    assert a.model_dump(exclude={"name", "timing"}) == b.model_dump(exclude={"name", "timing"})
+    assert b.timing.model_dump(exclude={"next_durations"}) == a.timing.model_dump(exclude={"next_durations"})
+    assert b.timing.next_durations == (0.2, 0.4)
 
 
 def test_timing_bounds_are_validated():
@@ -29,6 +34,14 @@ def test_timing_bounds_are_validated():
     cfg = load_nmpc_config("finite_feet_timing")
     with pytest.raises(ConfigError, match="timing.*max_duration 0.5 must be >= min_duration 0.6"):
         parse_nmpc_config({**cfg.model_dump(), "timing": {"adaptive": True, "min_duration": 0.6, "max_duration": 0.5}})
+
+
+def test_next_durations_are_validated():
+    from nmpc.config import parse_nmpc_config
+
+    cfg = load_nmpc_config("finite_feet_timing")
+    with pytest.raises(ConfigError, match=r"timing.*next_durations \[0.1, 0.4\]: \[0.1\] outside \[min_duration, max_duration\]"):
+        parse_nmpc_config({**cfg.model_dump(), "timing": {**cfg.timing.model_dump(), "next_durations": [0.1, 0.4]}})
 
 
 @pytest.mark.parametrize("elapsed", [0.0, 0.2, 0.45, 0.7])
