@@ -16,6 +16,9 @@ its 31.5 kg), which asks what the swing leg's own dynamics cost. One process, on
 other: a sweep through ``tuning.evaluate`` (worker processes, BLAS threads) can differ from it by a
 grid step in single conditions (rounding), so compare settings within this tool.
 
+``--tracking`` passes COMAN tracking options (e.g. ``{"min_step_duration": 0.2}``: the shortest step
+adaptive timing may make on the robot).
+
 ``steps``: for a few pushes, the steps around each push: duration, landing error (where the
 support foot landed minus the plan's foothold) and the fraction of physics ticks with some actuator
 at 99 % of its limit or more.
@@ -99,12 +102,13 @@ def lighten_legs(model: mujoco.MjModel, fraction: float, home_qpos: np.ndarray) 
     return moved
 
 
-def make_env(nmpc: str, scale: float, leg_mass: float = 1.0):
+def make_env(nmpc: str, scale: float, leg_mass: float = 1.0, tracking: dict | None = None):
     if not (math.isfinite(scale) and scale > 0):
         raise ValueError(f"--scale must be finite and > 0, got {scale}")
     if not (math.isfinite(leg_mass) and 0 < leg_mass <= 1):
         raise ValueError(f"--leg-mass must be in (0, 1], got {leg_mass}")
-    env = gym.make(ENV, **({} if nmpc == "finite_feet" else {"nmpc": nmpc}))
+    kwargs = ({} if nmpc == "finite_feet" else {"nmpc": nmpc}) | ({"tracking": tracking} if tracking else {})
+    env = gym.make(ENV, **kwargs)
     sim = env.unwrapped.sim
     sim.model.actuator_forcerange[:] *= scale
     sim.tracking_controller.qp.tau_lim[:] *= scale
@@ -113,9 +117,10 @@ def make_env(nmpc: str, scale: float, leg_mass: float = 1.0):
     return env
 
 
-def sweep(nmpc: str, scale: float, forces: str = "0:300:10", seed: int = 1, leg_mass: float = 1.0) -> dict:
+def sweep(nmpc: str, scale: float, forces: str = "0:300:10", seed: int = 1, leg_mass: float = 1.0,
+          tracking: dict | None = None) -> dict:
     spec = SweepSpec(env_id=ENV, forces=parse_forces(forces), directions=8, phases=2, seed=seed)
-    env = make_env(nmpc, scale, leg_mass)
+    env = make_env(nmpc, scale, leg_mass, tracking)
     sim = env.unwrapped.sim
     ctl = load_controller("hand-tuned", env.action_space.shape[0], ENV)
     out = {}
@@ -134,7 +139,7 @@ def sweep(nmpc: str, scale: float, forces: str = "0:300:10", seed: int = 1, leg_
         out[str(round(math.degrees(a)))] = row
         print(f"{nmpc} x{scale:g} legs x{leg_mass:g} {math.degrees(a):5.1f} deg: {row}", flush=True)
     values = np.array([v for r in out.values() for v in r])
-    return {"nmpc": nmpc, "scale": scale, "leg_mass": leg_mass, "forces": forces, "seed": seed, "per_direction": out,
+    return {"nmpc": nmpc, "scale": scale, "leg_mass": leg_mass, "tracking": tracking or {}, "forces": forces, "seed": seed, "per_direction": out,
             "per_condition": values.tolist(), "mean": float(values.mean())}
 
 
@@ -179,11 +184,13 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--forces", default="0:300:10", help="LO:HI:STEP in N (sweep)")
     parser.add_argument("--leg-mass", type=float, default=1.0,
                         help="fraction of each leg body's mass and inertia it keeps (the rest fixed to the pelvis)")
+    parser.add_argument("--tracking", type=json.loads, default=None,
+                        help='JSON dict of COMAN tracking options, e.g. \'{"min_step_duration": 0.2}\'')
     parser.add_argument("--baseline", help="a sweep --out JSON of another scale or NMPC: paired difference against it")
     parser.add_argument("--out", help="write the result as JSON")
     args = parser.parse_args(argv)
     if args.mode == "sweep":
-        result = sweep(args.nmpc, args.scale, args.forces, leg_mass=args.leg_mass)
+        result = sweep(args.nmpc, args.scale, args.forces, leg_mass=args.leg_mass, tracking=args.tracking)
     else:
         result = steps(args.nmpc, args.scale, args.leg_mass)
     if args.mode == "sweep":
