@@ -203,7 +203,10 @@ class NMPC:
         beyond ``timing.trigger_slack``, the solve is repeated for the other candidate remaining
         times (:meth:`candidate_remaining_times`, each warm-started from the same previous plan)
         and the plan with the least slack, then the least cost, is returned; its
-        ``time_remaining`` is the chosen one. ``solve_time_ms`` covers all of them."""
+        ``time_remaining`` is the chosen one. With ``timing.next_durations``, when that plan still
+        needs slack and the current step has not been shortened (``elapsed + t_rem >= T``), every
+        remaining time is tried again with each next-step duration (``Plan.next_duration``).
+        ``solve_time_ms`` covers all of them."""
         timing = self.config.timing
         previous = self.previous
         start = _time.perf_counter()
