@@ -16,7 +16,7 @@ from typing import Literal
 
 import numpy as np
 import yaml
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
 from .exceptions import ConfigError
 
@@ -242,6 +242,11 @@ class TimingConfig(_Frozen):
                                   "plant's with its own swing_speed), the first landing point stays within "
                                   "swing_speed * t_rem of it along x and y, so that a shorter step cannot plan a "
                                   "landing its swing cannot reach; None: no limit")
+
+    @field_validator("next_durations")
+    @classmethod
+    def _unique(cls, v: tuple[float, ...]) -> tuple[float, ...]:
+        return tuple(sorted(set(v)))
 
     @model_validator(mode="after")
     def _ordered(self) -> TimingConfig:

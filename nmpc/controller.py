@@ -12,12 +12,21 @@ from .compiled import plan_arrays
 from .config import NMPCConfig
 from .cost import cost_hessian
 from .exceptions import ConfigError, InvalidStateError
-from .gait import GaitConfig, GaitState, dcm_offset_bounds_x, dcm_offset_bounds_y, gait_state, n_future_footholds
+from .gait import (
+    GaitConfig,
+    GaitState,
+    dcm_offset_bounds_next,
+    dcm_offset_bounds_x,
+    dcm_offset_bounds_y,
+    gait_state,
+    n_future_footholds,
+)
 from .model import IPFState
 from .mpc_problem import DecisionLayout, MPCProblem, ProblemStructure, build_problem, build_structure, weight_vectors
 from .mpc_qp import QPBuilder, check_backend
 from .plan import Plan
 from .prediction import PredictionMatrices
+from .references import step_index_of_times
 from .sqp import solve_sqp
 
 #: the problem structures of each structural configuration (what build_structure reads: horizon,
@@ -75,6 +84,7 @@ class NMPC:
         lim, omega, T = config.limits, config.model.omega, gait.step_duration  # margins leave a bound?
         dcm_offset_bounds_x(lim.step_x.as_tuple(), omega, T, lim.dcm_margin_x)
         dcm_offset_bounds_y(lim.step_y_later.as_tuple(), omega, T, 1, lim.dcm_margin_y)
+        self._check_next_durations(config)
         self.n_f = n_future_footholds(config.horizon.duration, gait.step_duration)
         self.layout = DecisionLayout(config.horizon.n_samples, self.n_f)
         self.pred = PredictionMatrices.build(dt, config.horizon.n_samples)
@@ -82,7 +92,7 @@ class NMPC:
         self._vectors = weight_vectors(config)  # what build_problem reads of the weights, with H
         # per (time remaining in us, side): the structure, its QP builder and the weight set it was
         # built for (set_weights starts a new one; builders of older sets are rebuilt when used)
-        self._structures: dict[tuple[int, int], tuple[ProblemStructure, QPBuilder | None, int]] = {}
+        self._structures: dict[tuple[int, ...], tuple[ProblemStructure, QPBuilder | None, int]] = {}
         self._shared = _shared_structures(config, gait)  # the structures alone, across controllers
         self._weight_set = 0
         self._scaled: dict = {}  # the current weight set's scalings, shared by its builders (mpc_qp)
@@ -117,7 +127,24 @@ class NMPC:
         """Replace step-timing settings (``TimingConfig`` fields, validated), e.g. a scheduled
         trigger or longest step; the warm start and the QP structures are kept (they do not
         depend on them)."""
-        self.config = self.config.with_timing(**changes)
+        config = self.config.with_timing(**changes)
+        self._check_next_durations(config)
+        self.config = config
+
+    def _check_next_durations(self, config: NMPCConfig) -> None:
+        """The DCM-offset bounds before each of ``timing.next_durations`` leave an offset with the
+        margins (a ConfigError naming the margin otherwise), at construction, not in a solve."""
+        lim, omega, T = config.limits, config.model.omega, self.gait.step_duration
+        for d in config.timing.next_durations:
+            dcm_offset_bounds_next(lim.step_x.as_tuple(), lim.step_y_later.as_tuple(), omega, T, d, 1,
+                                   lim.dcm_margin_x, lim.dcm_margin_y)
+
+    def _fits(self, t_rem: float, next_duration: float | None) -> bool:
+        """Whether the steps of (t_rem, next duration) put no more footholds in the horizon than N_f."""
+        if next_duration is None:
+            return True
+        H = self.config.horizon.duration
+        return int(step_index_of_times(np.array([H]), t_rem, self.gait.step_duration, next_duration)[0]) <= self.n_f
 
     def gait_state(self, time_in_gait: float, support: np.ndarray, step_index: int | None = None,
                    time_remaining: float | None = None, elapsed: float | None = None) -> GaitState:
@@ -210,12 +237,14 @@ class NMPC:
         timing = self.config.timing
         previous = self.previous
         start = _time.perf_counter()
+        if not self._fits(gs.time_remaining, gs.next_duration):  # a planned next step that no longer fits
+            gs = dataclasses.replace(gs, next_duration=None)
         plan = self._solve_one(state, gs, t)
         if not timing.adaptive or plan.max_abs_slack <= timing.trigger_slack:
             return plan
         best = plan
         remaining = self.candidate_remaining_times(gs)
-        candidates = [(t_rem, gs.next_duration) for t_rem in remaining]
+        candidates = [(t_rem, gs.next_duration if self._fits(t_rem, gs.next_duration) else None) for t_rem in remaining]
         best = self._best_of(state, gs, t, previous, candidates, best)
         T = self.gait.step_duration
         if timing.next_durations and best.max_abs_slack > timing.trigger_slack and gs.elapsed + gs.time_remaining >= T - 1e-9:
@@ -223,7 +252,8 @@ class NMPC:
             # only from a step of at least T, so that short steps do not plan short steps on and on
             nexts = [None] + [d for d in timing.next_durations if abs(d - T) > 1e-9]
             more = [(t_rem, d) for t_rem in [gs.time_remaining] + remaining for d in nexts
-                    if (t_rem, d) != (gs.time_remaining, gs.next_duration) and (t_rem, d) not in candidates]
+                    if (t_rem, d) != (gs.time_remaining, gs.next_duration) and (t_rem, d) not in candidates
+                    and self._fits(t_rem, d)]
             best = self._best_of(state, gs, t, previous, more, best)
             candidates += more
         self.n_solves -= len(candidates)  # one NMPC solve; the candidates are counted apart

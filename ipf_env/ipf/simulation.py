@@ -93,7 +93,7 @@ class IPFSimulation:
         com0, vel0 = periodic_initial_state(gait, cfg.model.omega, support, cfg.model.com_height)
         self.plant.reset(com0, vel0, support)
         # the other foot, where the first swing lifts (used with plant_options.swing_speed)
-        self.swing_foot = np.array([sc.start_x, -support[1]])
+        self.swing_foot = np.array([sc.start_x - gait.step_length, -support[1]])
         self._push_ticks = sorted({int(round(p.time / self.h)) for p in self.pushes}
                                   | {int(round(p.end / self.h)) for p in self.pushes})
         self.tick = 0
@@ -151,6 +151,7 @@ class IPFSimulation:
         t = self.time
         gs = self.clock.gait_state(ctl, t, plant.support, self.step_index, self.tick)
         swing_speed = self.scenario.plant_options.swing_speed
+        solved_in = self.step_index
         if swing_speed is not None and self.clock.adaptive and ctl.config.timing.swing_speed is not None:
             gs = dataclasses.replace(gs, swing_foot=self.swing_foot.copy())
         plan = ctl.solve(self.measured_state(), gs, t)
@@ -174,8 +175,9 @@ class IPFSimulation:
             cmd = plant._commands
             desired = cmd.cop[min(plant._k, cmd.n_steps - 1)]
             self.cop = plant.step(force, nxt - tick)
-            if swing_speed is not None:
-                self.swing_foot = swing_reach(self.swing_foot, plan.footholds[0, :2], swing_speed, (nxt - tick) * self.h)
+            if swing_speed is not None:  # towards the plan's foothold of the step now running
+                j = min(self.step_index - solved_in, plan.footholds.shape[0] - 1)
+                self.swing_foot = swing_reach(self.swing_foot, plan.footholds[j, :2], swing_speed, (nxt - tick) * self.h)
             self.cop_support = plant.support.copy()
             self.max_cop_clamp = max(self.max_cop_clamp, float(np.max(np.abs(desired - self.cop))))
             self.tick = nxt

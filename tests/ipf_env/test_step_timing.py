@@ -153,3 +153,24 @@ def test_a_planned_next_step_duration_is_what_the_plant_starts_the_next_step_wit
     assert last_next[2] == pytest.approx(0.2) and d[3] == pytest.approx(0.2) and d[2] < 0.8
     for i, duration in started.items():
         assert duration == pytest.approx(last_next[i - 1] or 0.8, abs=1e-9)
+
+
+def test_next_durations_run_with_the_timing_action_and_shorter_gait_periods():
+    """The timing action's cap also caps the next step's durations (no config error at its lowest
+    value), and with T = 0.5 s a next step that would put one more foothold in the horizon is not
+    tried (no error in a pushed run)."""
+    env = gym.make("ipf_env/IPFPush-v0", nmpc="finite_feet_timing_next", adjust_timing=True,
+                   pushes=[{"time": 1.0, "duration": 0.1, "force": [150.0, 0.0, 0.0]}])
+    env.reset(seed=0)
+    a = np.zeros(env.action_space.shape, env.action_space.dtype)
+    a[-1] = -1.0  # the shortest cap: min_duration
+    for _ in range(40):
+        env.step(a)
+    assert env.unwrapped.sim.controller.config.timing.next_durations == (0.2,)
+    env.close()
+    sc = parse_scenario({"nmpc": "finite_feet_timing_next", "plant": "ipf", "duration": 4.0, "replan_period": 0.05,
+                         "gait": {"step_duration": 0.5, "step_length": 0.0, "step_width": 0.145},
+                         "pushes": [{"time": 1.2, "duration": 0.1, "force": [0.0, -150.0, 0.0]}]})
+    sim = IPFSimulation(sc, record=False)
+    run(sim, 4.0)
+    assert sim.controller.candidate_solves > 0

@@ -103,3 +103,20 @@ def test_env_kwarg_is_validated_and_only_for_the_reduced_plant():
         gym.make("ipf_env/IPFPush-v0", plant_options={"swing_speed": -1})
     with pytest.raises(ConfigError, match="plant 'coman' takes tracking options"):
         gym.make("ipf_env/ComanPush-v0", plant_options={"swing_speed": 1.5})
+
+
+def test_a_swing_that_lifts_between_two_replans_heads_for_its_own_foothold():
+    """Replanning every 0.03 s, the 0.8 s steps end between two replans: the foot lifted there moves
+    towards the last plan's *next* foothold (its own), not towards the foot just landed on, so
+    stepping in place it stays where it lifted (within rounding) until the next replan."""
+    sc = stepping("finite_feet", swing_speed=1.0).model_copy(update={"replan_period": 0.03})
+    sim = IPFSimulation(sc, record=False)
+    switches = 0
+    while sim.time < 3.0 - 1e-9 and not sim.fell:
+        index = sim.step_index
+        sim.control_step()
+        if sim.step_index != index:
+            lift = np.array(sim.steps[-1]["support"][:2])  # the stance foot before the switch lifted
+            assert np.max(np.abs(sim.swing_foot - lift)) < 1e-4
+            switches += 1
+    assert switches == 3
