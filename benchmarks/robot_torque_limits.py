@@ -139,8 +139,8 @@ def sweep(nmpc: str, scale: float, forces: str = "0:300:10", seed: int = 1, leg_
         out[str(round(math.degrees(a)))] = row
         print(f"{nmpc} x{scale:g} legs x{leg_mass:g} {math.degrees(a):5.1f} deg: {row}", flush=True)
     values = np.array([v for r in out.values() for v in r])
-    return {"nmpc": nmpc, "scale": scale, "leg_mass": leg_mass, "tracking": tracking or {}, "forces": forces, "seed": seed, "per_direction": out,
-            "per_condition": values.tolist(), "mean": float(values.mean())}
+    return {"nmpc": nmpc, "scale": scale, "leg_mass": leg_mass, "tracking": tracking or {}, "forces": forces,
+            "seed": seed, "per_direction": out, "per_condition": values.tolist(), "mean": float(values.mean())}
 
 
 def steps(nmpc: str, scale: float = 1.0, leg_mass: float = 1.0) -> list[dict]:
@@ -189,11 +189,10 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--baseline", help="a sweep --out JSON of another scale or NMPC: paired difference against it")
     parser.add_argument("--out", help="write the result as JSON")
     args = parser.parse_args(argv)
-    if args.mode == "sweep":
-        result = sweep(args.nmpc, args.scale, args.forces, leg_mass=args.leg_mass, tracking=args.tracking)
-    else:
+    if args.mode == "steps":
         result = steps(args.nmpc, args.scale, args.leg_mass)
-    if args.mode == "sweep":
+    else:
+        result = sweep(args.nmpc, args.scale, args.forces, leg_mass=args.leg_mass, tracking=args.tracking)
         print(f"mean largest recovered push {result['mean']:.1f} N")
         if args.baseline:
             base = json.load(open(args.baseline))

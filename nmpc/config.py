@@ -248,6 +248,11 @@ class TimingConfig(_Frozen):
     def _unique(cls, v: tuple[float, ...]) -> tuple[float, ...]:
         return tuple(sorted(set(v)))
 
+    def next_within(self, low: float, high: float) -> tuple[float, ...]:
+        """``next_durations`` moved into ``[low, high]``: what they become when a caller narrows the
+        step-duration bounds (a robot's shortest step, a scheduler's cap)."""
+        return tuple(min(max(d, low), high) for d in self.next_durations)
+
     @model_validator(mode="after")
     def _ordered(self) -> TimingConfig:
         if self.max_duration < self.min_duration:

@@ -43,7 +43,7 @@ _MAX_SHARED_CONFIGS = 4
 _MAX_SHARED_STRUCTURES = 256
 
 
-def _shared_structures(config: NMPCConfig, gait: GaitConfig) -> dict[tuple[float, int], ProblemStructure]:
+def _shared_structures(config: NMPCConfig, gait: GaitConfig) -> dict[tuple, ProblemStructure]:
     key = (config.horizon, config.model, config.limits, config.cop, config.strategies, gait.step_duration)
     table = _SHARED_STRUCTURES.pop(key, None)
     if table is None:
@@ -90,7 +90,7 @@ class NMPC:
         self.pred = PredictionMatrices.build(dt, config.horizon.n_samples)
         self.H = cost_hessian(config, self.layout, self.pred)
         self._vectors = weight_vectors(config)  # what build_problem reads of the weights, with H
-        # per (time remaining in us, side): the structure, its QP builder and the weight set it was
+        # per (time remaining in us, side, next step's duration in us or None): the structure, its QP builder and the weight set it was
         # built for (set_weights starts a new one; builders of older sets are rebuilt when used)
         self._structures: dict[tuple[int, ...], tuple[ProblemStructure, QPBuilder | None, int]] = {}
         self._shared = _shared_structures(config, gait)  # the structures alone, across controllers
@@ -179,13 +179,12 @@ class NMPC:
 
     def _structure(self, gs: GaitState) -> tuple[ProblemStructure, QPBuilder]:
         nd = gs.next_duration
-        key = (int(round(gs.time_remaining * 1e6)), gs.side) if nd is None else \
-            (int(round(gs.time_remaining * 1e6)), gs.side, int(round(nd * 1e6)))
+        key = (int(round(gs.time_remaining * 1e6)), gs.side, None if nd is None else int(round(nd * 1e6)))
         structure, builder, weight_set = self._structures.get(key, (None, None, -1))
         if structure is None:
             # shared by the exact remaining time (the controller's own cache is keyed to the
             # microsecond: what it builds must not depend on what other controllers built first)
-            exact = (gs.time_remaining, gs.side) if nd is None else (gs.time_remaining, gs.side, nd)
+            exact = (gs.time_remaining, gs.side, nd)
             structure = self._shared.get(exact)
             if structure is None:
                 if len(self._shared) >= _MAX_SHARED_STRUCTURES:

@@ -96,9 +96,9 @@ class ComanSimulation:
             if cfg.timing.adaptive and cfg.timing.min_duration < self.tracking.min_step_duration:
                 # the robot's swing needs this long: adaptive timing shortens steps no further
                 low = self.tracking.min_step_duration
-                nexts = tuple(sorted({max(d, low) for d in cfg.timing.next_durations}))
-                cfg = cfg.with_timing(min_duration=low, max_duration=max(cfg.timing.max_duration, low),
-                                      next_durations=nexts)
+                high = max(cfg.timing.max_duration, low)
+                cfg = cfg.with_timing(min_duration=low, max_duration=high,
+                                      next_durations=cfg.timing.next_within(low, high))
             if cfg.timing.adaptive and cfg.timing.swing_speed is None and self.tracking.swing_speed is not None:
                 # and lands no further than its swing foot can reach in the remaining time
                 cfg = cfg.with_timing(swing_speed=self.tracking.swing_speed)

@@ -146,9 +146,9 @@ class PushRecoveryEnv(gym.Env):
             trigger, cap = self.timing_for(float(action[n]))
             # the NMPC's candidates stay within the cap; the clock ends a longer current step there
             base = self._base_timing
-            nexts = base.next_durations if cap is None else tuple(min(d, cap) for d in base.next_durations)
-            controller.set_timing(trigger_slack=trigger, max_duration=base.max_duration if cap is None else cap,
-                                  next_durations=nexts)
+            high = base.max_duration if cap is None else cap
+            controller.set_timing(trigger_slack=trigger, max_duration=high,
+                                  next_durations=base.next_within(base.min_duration, high))
             self.sim.clock.set_cap(cap, self.sim.dt)
         self._applied = values
 

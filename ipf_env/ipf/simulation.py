@@ -64,6 +64,7 @@ class IPFSimulation:
         sx, sy = sole_for(scenario, cfg.cop.x.as_tuple(), cfg.cop.y.as_tuple())
         self.sole = (sx, sy)
         self.plant = IPFPlant(cfg.model, scenario.plant_options, mode, sx, sy)
+        self.swing_speed = scenario.plant_options.swing_speed  # None: the support switches to the plan's foothold
         self.recording = record
         self.reset()
 
@@ -150,7 +151,7 @@ class IPFSimulation:
         plant = self.plant
         t = self.time
         gs = self.clock.gait_state(ctl, t, plant.support, self.step_index, self.tick)
-        swing_speed = self.scenario.plant_options.swing_speed
+        swing_speed = self.swing_speed
         solved_in = self.step_index
         if swing_speed is not None and self.clock.adaptive and ctl.config.timing.swing_speed is not None:
             gs = dataclasses.replace(gs, swing_foot=self.swing_foot.copy())
@@ -194,7 +195,7 @@ class IPFSimulation:
         plan = self.plan
         landing = plan.footholds[0].copy()
         planned = landing.copy()
-        if self.scenario.plant_options.swing_speed is not None:
+        if self.swing_speed is not None:
             landing[:2] = self.swing_foot  # where the swing got to
             self.swing_foot = self.plant.support[:2].copy()  # the stance foot lifts next
         dcm_end = st.com[:2] + st.com_vel[:2] / self.omega - landing[:2]
@@ -205,7 +206,7 @@ class IPFSimulation:
             "landing": planned.tolist(), "dcm_offset": dcm_end.tolist(), "dcm_bounds": bounds.tolist(),
             "violation_m": float(max(out.max(), 0.0)),
         }
-        if self.scenario.plant_options.swing_speed is not None:
+        if self.swing_speed is not None:
             step["landed"] = landing.tolist()
         self.steps.append(step)
         self.plant.switch_support(landing)

@@ -64,13 +64,13 @@ class StepClock:
     def set_cap(self, duration: float | None, floor: float) -> None:
         """Adaptive timing: the current (and every later) step lasts at most ``duration`` s, but never
         ends sooner than ``floor`` s after the replan that applies the cap (None: no cap)."""
-        self.cap = None if duration is None else max(int(round(duration / self.h)), 1)
-        self.cap_floor = max(int(round(floor / self.h)), 1)
+        self.cap = None if duration is None else self._ticks(duration)
+        self.cap_floor = self._ticks(floor)
 
     def follow(self, plan, tick: int) -> None:
         """Adaptive timing: the current step ends where the new plan says (never before the next tick)."""
         if self.adaptive:
-            self.end = tick + max(int(round(plan.time_remaining / self.h)), 1)
+            self.end = tick + self._ticks(plan.time_remaining)
             self.next_duration = plan.next_duration
 
     def due(self, tick: int) -> bool:
@@ -78,6 +78,10 @@ class StepClock:
 
     def next_step(self, tick: int) -> None:
         """The next step starts at ``tick`` with the nominal duration (or the one the last plan gave it)."""
-        n = self.step_ticks if self.next_duration is None else max(int(round(self.next_duration / self.h)), 1)
+        n = self.step_ticks if self.next_duration is None else self._ticks(self.next_duration)
         self.start, self.end = tick, tick + n
         self.next_duration = None
+
+    def _ticks(self, seconds: float) -> int:
+        """A duration in ticks, at least one."""
+        return max(int(round(seconds / self.h)), 1)
