@@ -6,7 +6,10 @@ Runs the scenario single-threaded without recording, once per tracker (``trackin
 and Gymnasium's ``Humanoid-v5`` in the same run for scale (this machine is shared: compare the
 ratio, not the raw number). Reports simulated seconds per wall second, the best of ``--repeats``
 plain runs in one process (the first builds the NMPC's problem structures, which the later ones
-share), and where the time goes, from one more run with timers: NMPC solves (their own timers),
+share); each plain run is followed at once by Humanoid-v5 for the same wall time, and
+``ratio_to_humanoid_v5`` is the median over the runs of the two real-time factors' ratio
+(``ratio_range`` their range: the machine's speed drifts between seconds, so the reference is
+measured beside each run, not once). Then where the time goes, from one more run with timers: NMPC solves (their own timers),
 MuJoCo physics (``mj_step1`` + ``mj_step2``, timed by wrapping them), the whole-body QP (its
 solves, timed the same way), and the rest (references, IK, Python). The timers cost time of their
 own, so the breakdown's wall time (``timed_wall_s``) exceeds the plain runs'.
@@ -17,6 +20,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import statistics
 import time
 
 os.environ.setdefault("OMP_NUM_THREADS", "1")
@@ -24,6 +28,7 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")
 import mujoco  # noqa: E402
 
 import ipf_env.coman.simulation as coman_simulation  # noqa: E402
+from benchmarks.env_speed import Runner  # noqa: E402
 from ipf_env.scenarios.config import load_scenario  # noqa: E402
 
 
@@ -99,22 +104,11 @@ def measure(name: str, tracker: str) -> dict:
             "rest_s": wall - solve_ms / 1e3 - timed.seconds - qp["s"]}
 
 
-def humanoid_v5(steps: int = 3000) -> dict:
-    """Gymnasium's Humanoid-v5 with random actions, for scale (same run, same core)."""
-    import gymnasium as gym
-
-    env = gym.make("Humanoid-v5")
-    env.action_space.seed(0)
-    env.reset(seed=0)
-    start = time.perf_counter()
-    for _ in range(steps):
-        _, _, term, trunc, _ = env.step(env.action_space.sample())
-        if term or trunc:
-            env.reset()
-    wall = time.perf_counter() - start
-    dt = env.unwrapped.dt
-    env.close()
-    return {"env": "Humanoid-v5", "realtime_factor": steps * dt / wall}
+def humanoid_v5() -> Runner:
+    """Gymnasium's Humanoid-v5 with random actions, for scale (same run, same core), warmed up."""
+    reference = Runner("Humanoid-v5")
+    reference.run(100)
+    return reference
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -123,16 +117,25 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--trackers", default="wbc,servo", help="comma-separated tracking.controller values")
     args = parser.parse_args(argv)
-    rows = []
+    if args.repeats < 1:
+        parser.error(f"--repeats {args.repeats} must be >= 1")
+    reference = humanoid_v5()
+    rows, human = [], []
     for tracker in args.trackers.split(","):
-        runs = [plain_run(args.scenario, tracker) for _ in range(args.repeats)]
+        runs, ratios = [], []
+        for _ in range(args.repeats):
+            run = plain_run(args.scenario, tracker)
+            wall, simulated, _ = reference.run(seconds=run["wall_s"])
+            human.append(simulated / wall)
+            runs.append(run)
+            ratios.append(run["realtime_factor"] / human[-1])
         best = max(runs, key=lambda r: r["realtime_factor"])
         rows.append({"scenario": args.scenario, "tracker": tracker, **best,
-                     "first_run_wall_s": runs[0]["wall_s"], **measure(args.scenario, tracker)})
-    human = max((humanoid_v5() for _ in range(args.repeats)), key=lambda r: r["realtime_factor"])
-    for r in rows:
-        r["ratio_to_humanoid_v5"] = r["realtime_factor"] / human["realtime_factor"]
-    print(json.dumps(rows + [human], indent=2))
+                     "first_run_wall_s": runs[0]["wall_s"], **measure(args.scenario, tracker),
+                     "ratio_to_humanoid_v5": statistics.median(ratios), "ratio_range": [min(ratios), max(ratios)]})
+    reference.close()
+    print(json.dumps(rows + [{"env": "Humanoid-v5", "realtime_factor": max(human),
+                              "realtime_factor_median": statistics.median(human)}], indent=2))
     return 0
 
 

@@ -1,14 +1,21 @@
 """Environment throughput, single core: IPFPush-v0 and ComanPush-v0 next to Gymnasium's Humanoid-v5.
 
-    python -m benchmarks.env_speed [--steps 3000]
+    python -m benchmarks.env_speed [--steps 3000] [--rounds 5]
 
 Random actions (new cost weights every step, as a learned scheduler gives; ``ComanPush-v0`` also
-with action 0, the configured NMPC), default settings, resets included, after ``--warmup`` untimed steps per env (the
-first steps load the compiled kernels from Numba's cache, about 0.3 s once per process, reported
-as ``warmup_s``). Reports env steps per second and
-simulated seconds per wall second (``env.unwrapped.dt`` per step, plus the physics a reset
-simulates: the servo tracker's 1.2 s weight shift), and each env's ratio to Humanoid-v5 measured in
-the same run. ``ComanPush-v0`` runs twice: the default tracker (the whole-body QP) and the servos.
+with action 0, the configured NMPC), default settings, resets included, after ``--warmup`` untimed
+steps per env (the first steps load the compiled kernels from Numba's cache, about 0.3 s once per
+process, reported as ``warmup_s``). ``ComanPush-v0`` runs twice more: the default tracker (the
+whole-body QP) with action 0, and the servos.
+
+This machine is shared and its speed drifts from one second to the next, so the reference is
+measured *interleaved*: the steps of each env are split into ``--rounds`` rounds, and each round
+of an env is followed at once by a round of Humanoid-v5 of about the same wall time; the ratio of
+that round is the env's real-time factor over Humanoid-v5's in it. Reported per env: steps per
+second and simulated seconds per wall second over all its rounds, and ``ratio_to_humanoid_v5``,
+the median of its rounds' ratios, with their range (``ratio_range``). Simulated time is
+``env.unwrapped.dt`` per step plus the physics a reset simulates (the servo tracker's 1.2 s
+weight shift).
 """
 
 from __future__ import annotations
@@ -16,6 +23,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import statistics
 import time
 
 os.environ.setdefault("OMP_NUM_THREADS", "1")
@@ -27,54 +35,93 @@ import numpy as np  # noqa: E402
 import ipf_env  # noqa: F401,E402
 
 
-def measure(env_id: str, steps: int, seed: int = 0, warmup: int = 0, zero_action: bool = False, **kwargs) -> dict:
-    """``zero_action``: every step action 0 (the configured NMPC, Table II: its QP builders are
-    kept), instead of random actions (new weights every step, as a learned scheduler gives)."""
-    env = gym.make(env_id, **kwargs)
-    env.action_space.seed(seed)
-    env.reset(seed=seed)
-    zero = np.zeros(env.action_space.shape, dtype=env.action_space.dtype)
-    act = (lambda: zero) if zero_action else env.action_space.sample
-    start = time.perf_counter()
-    for _ in range(warmup):
-        _, _, term, trunc, _ = env.step(act())
-        if term or trunc:
-            env.reset()
-    warm = time.perf_counter() - start
-    start = time.perf_counter()
-    # simulated time on the env's own clock: the COMAN reset simulates a 1.2 s weight shift
-    clock = getattr(getattr(env.unwrapped, "sim", None), "time", None)
-    simulated = 0.0
-    for _ in range(steps):
-        _, _, term, trunc, _ = env.step(act())
-        simulated += env.unwrapped.dt
-        if term or trunc:
-            env.reset()
-            if clock is not None:
-                simulated += env.unwrapped.sim.time  # the reset's simulated seconds
-    wall = time.perf_counter() - start
-    env.close()
-    return {"env": env_id, **({"kwargs": kwargs} if kwargs else {}), "actions": "zero" if zero_action else "random",
-            "steps_per_s": steps / wall,
-            "realtime_factor": simulated / wall, "dt": env.unwrapped.dt, "warmup_steps": warmup, "warmup_s": warm}
+class Runner:
+    """One env, seeded, stepped in chunks; ``zero_action``: every step action 0 (the configured
+    NMPC, Table II: its QP builders are kept) instead of random actions (new weights every step)."""
+
+    def __init__(self, env_id: str, seed: int = 0, zero_action: bool = False, **kwargs) -> None:
+        self.env_id, self.kwargs, self.zero_action = env_id, kwargs, zero_action
+        self.env = env = gym.make(env_id, **kwargs)
+        env.action_space.seed(seed)
+        env.reset(seed=seed)
+        zero = np.zeros(env.action_space.shape, dtype=env.action_space.dtype)
+        self._act = (lambda: zero) if zero_action else env.action_space.sample
+        # simulated time on the env's own clock: the COMAN reset simulates a 1.2 s weight shift
+        self._clock = getattr(env.unwrapped, "sim", None) is not None and hasattr(env.unwrapped.sim, "time")
+
+    def run(self, steps: int | None = None, seconds: float | None = None) -> tuple[float, float, int]:
+        """``steps`` steps, or as many as fit in ``seconds`` of wall time (resets included):
+        (wall seconds, simulated seconds, steps)."""
+        env, act = self.env, self._act
+        dt = env.unwrapped.dt
+        simulated, n = 0.0, 0
+        clock = time.perf_counter
+        start = clock()
+        end = start + seconds if seconds is not None else None
+        while (n < steps) if end is None else (clock() < end):
+            _, _, term, trunc, _ = env.step(act())
+            simulated += dt
+            n += 1
+            if term or trunc:
+                env.reset()
+                if self._clock:
+                    simulated += env.unwrapped.sim.time  # the reset's simulated seconds
+        return clock() - start, simulated, n
+
+    def close(self) -> None:
+        self.env.close()
+
+
+def measure(runner: Runner, reference: Runner | None, steps: int, rounds: int, warmup: int) -> dict:
+    """``steps`` timed steps of ``runner`` in ``rounds`` rounds, each followed by a round of
+    ``reference`` of the same wall time."""
+    warm, _, _ = runner.run(warmup)
+    walls, sims, ratios = [], [], []
+    per_round = max(steps // rounds, 1)
+    for _ in range(rounds):
+        wall, sim, _ = runner.run(per_round)
+        walls.append(wall)
+        sims.append(sim)
+        if reference is not None:
+            ref_wall, ref_sim, _ = reference.run(seconds=wall)
+            ratios.append((sim / wall) / (ref_sim / ref_wall))
+    out = {"env": runner.env_id, **({"kwargs": runner.kwargs} if runner.kwargs else {}),
+           "actions": "zero" if runner.zero_action else "random",
+           "steps_per_s": per_round * rounds / sum(walls), "realtime_factor": sum(sims) / sum(walls),
+           "dt": runner.env.unwrapped.dt, "rounds": rounds, "warmup_steps": warmup, "warmup_s": warm}
+    if ratios:
+        out["ratio_to_humanoid_v5"] = statistics.median(ratios)
+        out["ratio_range"] = [min(ratios), max(ratios)]
+    return out
 
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--steps", type=int, default=3000)
+    parser.add_argument("--steps", type=int, default=3000, help="timed steps per env")
+    parser.add_argument("--rounds", type=int, default=5, help="interleaved rounds per env")
     parser.add_argument("--warmup", type=int, default=100, help="untimed steps per env first")
     args = parser.parse_args(argv)
-    n, w = args.steps, args.warmup
-    rows = [measure("ipf_env/IPFPush-v0", n, warmup=w), measure("ipf_env/ComanPush-v0", n, warmup=w),
-            measure("ipf_env/ComanPush-v0", n, warmup=w, zero_action=True),
-            measure("ipf_env/ComanPush-v0", n, warmup=w, tracking={"controller": "servo"})]
+    if args.steps < 1 or args.rounds < 1 or args.warmup < 0:
+        parser.error(f"--steps {args.steps} and --rounds {args.rounds} must be >= 1, --warmup {args.warmup} >= 0")
     try:
-        human = measure("Humanoid-v5", n, warmup=w)
-        for r in rows:
-            r["ratio_to_humanoid_v5"] = r["realtime_factor"] / human["realtime_factor"]
-        rows.append(human)
+        reference = Runner("Humanoid-v5")
+        reference.run(args.warmup)
     except Exception as e:  # noqa: BLE001 - report, do not hide
-        rows.append({"env": "Humanoid-v5", "error": f"{type(e).__name__}: {e}"})
+        reference, error = None, {"env": "Humanoid-v5", "error": f"{type(e).__name__}: {e}"}
+    subjects = [("ipf_env/IPFPush-v0", {}), ("ipf_env/ComanPush-v0", {}),
+                ("ipf_env/ComanPush-v0", {"zero_action": True}),
+                ("ipf_env/ComanPush-v0", {"tracking": {"controller": "servo"}})]
+    rows = []
+    for env_id, kw in subjects:
+        runner = Runner(env_id, **kw)
+        rows.append(measure(runner, reference, args.steps, args.rounds, args.warmup))
+        runner.close()
+    if reference is None:
+        rows.append(error)
+    else:
+        # Humanoid-v5 alone, for its own numbers (its rounds above are spread over the other envs)
+        rows.append(measure(reference, None, args.steps, args.rounds, 0))
+        reference.close()
     print(json.dumps(rows, indent=2))
     return 0
 
