@@ -105,6 +105,8 @@ class ComanSimulation:
             controller = NMPC(cfg, self.gait, scenario.replan_period)
         self.controller = controller
         self.omega = controller.config.model.omega
+        if self.tracking.physics_timestep is not None:
+            self.model.opt.timestep = self.tracking.physics_timestep
         self.tracker = WholeBodyTracker(self.model, self.ix, self.tracking, self.home_qpos)
         h = self.model.opt.timestep
         self.h = h
@@ -117,7 +119,8 @@ class ComanSimulation:
         self.ik_ticks = ticks(self.tracking.ik_period, self.h, "tracking.ik_period")
         self.record_ticks = ticks(RECORD_PERIOD, self.h, "record period")
         self.recording = record
-        self.shift_ticks = int(round(self.tracking.weight_shift_duration / self.h))
+        shift = self.tracking.weight_shift_duration
+        self.shift_ticks = ticks(shift, self.h, "tracking.weight_shift_duration") if shift > 0.0 else 0
         self.frame_callback = None
         self.reset()
 

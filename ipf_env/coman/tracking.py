@@ -38,6 +38,12 @@ class TrackingConfig(BaseModel):
     model_config = ConfigDict(frozen=True, extra="forbid")
 
     ik_period: float = Field(0.01, gt=0.0, le=0.05, description="IK update period, s (joint targets interpolated between)")
+    physics_timestep: float | None = Field(
+        None, gt=0.0, le=0.01,
+        description="MuJoCo's physics step, s; None: the model's 2 ms. Every period (replan, IK, wbc.period, "
+                    "step duration, weight shift) must be a whole number of it. 0.005 runs the robot about 20 % "
+                    "faster and moves its push recovery (docs/coman.md, Speed); every documented COMAN number "
+                    "is at 2 ms")
     lift: float = Field(0.05, ge=0.0, le=0.2, description="swing foot lift above the higher support, m")
     hold_fraction: float = Field(0.2, ge=0.0, lt=0.8, description="fraction of the step before the swing foot lifts")
     settle_fraction: float = Field(0.2, ge=0.0, lt=0.5, description="fraction of the swing with the foot over its target")

@@ -350,3 +350,20 @@ def test_a_short_push_is_recovered_by_either_tracker(controller):
         while sim.time < sim.gait_start + 3.5 - 1e-9 and not sim.fell:
             sim.control_step()
         assert sim.fell == falls, (controller, force)
+
+
+def test_physics_timestep_option():
+    """``tracking.physics_timestep``: MuJoCo integrates with it, every period is counted in it (the robot
+    steps in place at 5 ms, a step every 0.8 s), and a step that a period is not a multiple of is refused."""
+    from nmpc import ConfigError
+
+    sim = ComanSimulation(short(1.7, tracking={"physics_timestep": 0.005}))
+    assert sim.model.opt.timestep == 0.005
+    assert (sim.replan_ticks, sim.ik_ticks, sim.step_ticks) == (10, 2, 160)
+    while sim.time < 1.7 - 1e-9 and not sim.fell:
+        sim.control_step()
+    assert not sim.fell
+    assert [round(s["t_end"], 6) for s in sim.steps] == [0.8, 1.6]
+    assert sim.data.time == pytest.approx(sim.time, abs=1e-9)  # MuJoCo's own clock, in 5 ms steps
+    with pytest.raises(ConfigError, match="multiple of the integration step 0.004"):
+        ComanSimulation(short(1.0, tracking={"physics_timestep": 0.004}))  # 10 ms periods: 2.5 steps
