@@ -9,8 +9,8 @@ plain runs in one process (the first builds the NMPC's problem structures, which
 share); each plain run is followed at once by Humanoid-v5 for the same wall time, and
 ``ratio_to_humanoid_v5`` is the median over the runs of the two real-time factors' ratio
 (``ratio_range`` their range: the machine's speed drifts between seconds, so the reference is
-measured beside each run, not once). Then where the time goes, from one more run with timers: NMPC solves (their own timers),
-MuJoCo physics (``mj_step1`` + ``mj_step2``, timed by wrapping them), the whole-body QP (its
+measured beside each run, not once). Then where the time goes, from one more run with timers:
+NMPC solves (their own timers), MuJoCo physics (``mj_step1`` + ``mj_step2``, timed by wrapping them), the whole-body QP (its
 solves, timed the same way), and the rest (references, IK, Python). The timers cost time of their
 own, so the breakdown's wall time (``timed_wall_s``) exceeds the plain runs'.
 """
@@ -28,7 +28,7 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")
 import mujoco  # noqa: E402
 
 import ipf_env.coman.simulation as coman_simulation  # noqa: E402
-from benchmarks.env_speed import Runner  # noqa: E402
+from benchmarks.env_speed import humanoid_v5  # noqa: E402
 from ipf_env.scenarios.config import load_scenario  # noqa: E402
 
 
@@ -102,13 +102,6 @@ def measure(name: str, tracker: str) -> dict:
             "mj_steps": timed.calls, "wbc_qp_s": qp["s"], "wbc_solves": qp["n"],
             "wbc_us_per_solve": 1e6 * qp["s"] / qp["n"] if qp["n"] else None,
             "rest_s": wall - solve_ms / 1e3 - timed.seconds - qp["s"]}
-
-
-def humanoid_v5() -> Runner:
-    """Gymnasium's Humanoid-v5 with random actions, for scale (same run, same core), warmed up."""
-    reference = Runner("Humanoid-v5")
-    reference.run(100)
-    return reference
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -52,6 +52,8 @@ class Runner:
     def run(self, steps: int | None = None, seconds: float | None = None) -> tuple[float, float, int]:
         """``steps`` steps, or as many as fit in ``seconds`` of wall time (resets included):
         (wall seconds, simulated seconds, steps)."""
+        if (steps is None) == (seconds is None):
+            raise ValueError(f"give steps or seconds, not both or neither (steps={steps}, seconds={seconds})")
         env, act = self.env, self._act
         dt = env.unwrapped.dt
         simulated, n = 0.0, 0
@@ -70,6 +72,13 @@ class Runner:
 
     def close(self) -> None:
         self.env.close()
+
+
+def humanoid_v5(warmup: int = 100) -> Runner:
+    """Gymnasium's Humanoid-v5 with random actions, the reference (same process, same core), warmed up."""
+    reference = Runner("Humanoid-v5")
+    reference.run(warmup)
+    return reference
 
 
 def measure(runner: Runner, reference: Runner | None, steps: int, rounds: int, warmup: int) -> dict:
@@ -104,8 +113,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.steps < 1 or args.rounds < 1 or args.warmup < 0:
         parser.error(f"--steps {args.steps} and --rounds {args.rounds} must be >= 1, --warmup {args.warmup} >= 0")
     try:
-        reference = Runner("Humanoid-v5")
-        reference.run(args.warmup)
+        reference = humanoid_v5(args.warmup)
     except Exception as e:  # noqa: BLE001 - report, do not hide
         reference, error = None, {"env": "Humanoid-v5", "error": f"{type(e).__name__}: {e}"}
     subjects = [("ipf_env/IPFPush-v0", {}), ("ipf_env/ComanPush-v0", {}),

@@ -24,6 +24,13 @@ def test_run_for_a_wall_time_stops_after_it(runner):
     assert simulated >= n * runner.env.unwrapped.dt - 1e-12  # a reset may add the physics it simulates
 
 
+def test_run_takes_steps_or_seconds(runner):
+    with pytest.raises(ValueError, match="steps or seconds"):
+        runner.run()
+    with pytest.raises(ValueError, match="steps or seconds"):
+        runner.run(3, seconds=0.1)
+
+
 def test_measure_interleaves_rounds_with_the_reference(runner):
     reference = Runner("ipf_env/IPFPush-v0", seed=1, zero_action=True)
     try:
