@@ -11,4 +11,4 @@ __all__ = [
     "NMPC", "NMPCConfig", "Weights", "WEIGHT_NAMES", "load_nmpc_config", "GaitConfig", "GaitState",
     "IPFState", "Plan", "ConfigError", "InvalidStateError", "NMPCError",
 ]
-__version__ = "0.6.4"
+__version__ = "0.7.0"

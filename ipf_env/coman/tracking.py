@@ -31,6 +31,9 @@ from ipf_env.coman.ik import level_body_ik, roll_pitch  # noqa: F401 (roll_pitch
 from ipf_env.coman.model import ComanIndex
 from ipf_env.coman.wbc import WBCConfig
 
+#: MuJoCo's step under the whole-body QP, s (0.7.0; the model file's 2 ms before, and for the servos)
+WBC_PHYSICS_TIMESTEP = 0.005
+
 
 class TrackingConfig(BaseModel):
     """Options of the whole-body tracking controller."""
@@ -40,13 +43,17 @@ class TrackingConfig(BaseModel):
     ik_period: float = Field(0.01, gt=0.0, le=0.05, description="IK update period, s (joint targets interpolated between)")
     physics_timestep: float | None = Field(
         None, gt=0.0, le=0.01,
-        description="MuJoCo's physics step, s; None: the model's 2 ms. Every period (replan, IK, wbc.period, "
-                    "step duration, weight shift) must be a whole number of it. 0.005 runs the robot about 20 % "
-                    "faster and moves its push recovery (docs/coman.md, Speed); every documented COMAN number "
-                    "is at 2 ms")
+        description="MuJoCo's physics step, s; None: 0.005 for the whole-body QP (which still solves every "
+                    "wbc.period and at each touchdown), the model's 0.002 for the servos (stiff position "
+                    "servos). Every period (replan, IK, wbc.period, step duration, weight shift) must be a "
+                    "whole number of it. 5 ms runs the robot about 20 % faster than 2 ms (docs/coman.md, Speed)")
     lift: float = Field(0.05, ge=0.0, le=0.2, description="swing foot lift above the higher support, m")
     hold_fraction: float = Field(0.2, ge=0.0, lt=0.8, description="fraction of the step before the swing foot lifts")
-    settle_fraction: float = Field(0.2, ge=0.0, lt=0.5, description="fraction of the swing with the foot over its target")
+    settle_fraction: float | None = Field(
+        None, ge=0.0, lt=0.5,
+        description="fraction of the swing with the foot over its target; None: 0.1 for the whole-body QP "
+                    "(0.7.0; 0.2 before: the later re-targeting recovers larger pushes, docs/coman.md), 0.2 for "
+                    "the servos")
     touchdown_depth: float = Field(0.002, ge=0.0, le=0.02, description="landing target below the terrain, m (ensures contact)")
     weight_shift_duration: float | None = Field(
         None, ge=0.0, le=5.0,
@@ -99,13 +106,19 @@ class TrackingConfig(BaseModel):
 
     @model_validator(mode="after")
     def _resolve_start(self) -> TrackingConfig:
-        """The start that goes with the controller, where the file does not say: the servos shift the
-        weight for 1.2 s and then step; the QP starts stepping at once, moving (as the IPF plants)."""
+        """The start, physics step and swing that go with the controller, where the file does not say:
+        the servos shift the weight for 1.2 s and then step, integrated at the model's 2 ms, the swing
+        foot over its target for the last 20 % of the swing; the QP starts stepping at once, moving (as
+        the IPF plants), integrated at 5 ms, the swing foot settling for the last 10 %."""
         wbc = self.controller == "wbc"
         if self.weight_shift_duration is None:
             object.__setattr__(self, "weight_shift_duration", 0.0 if wbc else 1.2)
         if self.start_moving is None:
             object.__setattr__(self, "start_moving", wbc)
+        if self.physics_timestep is None and wbc:
+            object.__setattr__(self, "physics_timestep", WBC_PHYSICS_TIMESTEP)
+        if self.settle_fraction is None:
+            object.__setattr__(self, "settle_fraction", 0.1 if wbc else 0.2)
         return self
 
 

@@ -133,10 +133,11 @@ class PushEnvConfig(BaseModel):
 
 #: Point feet on the robot: the settings of the shipped ``coman_passage_point_feet`` scenario (hard
 #: CoP, lateral DCM bounds 2 cm inside, T = 0.3 s, a lower lift that lands at 90 % of the swing, one
-#: QP per 4 ms); docs/coman.md says why each is needed.
+#: QP per 4 ms, on a 2 ms physics step, the swing settling for 20 %); docs/coman.md says why each is needed.
 COMAN_POINT_FEET = {
     "nmpc_overrides": {"cop": {"soft": False}, "limits": {"dcm_margin_y": 0.02}},
-    "tracking": {"lift": 0.04, "swing_land_fraction": 0.9, "wbc": {"period": 0.004}},
+    "tracking": {"lift": 0.04, "swing_land_fraction": 0.9, "settle_fraction": 0.2, "physics_timestep": 0.002,
+                 "wbc": {"period": 0.004}},
 }
 
 

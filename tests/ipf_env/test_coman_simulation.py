@@ -353,11 +353,14 @@ def test_a_short_push_is_recovered_by_either_tracker(controller):
 
 
 def test_physics_timestep_option():
-    """``tracking.physics_timestep``: MuJoCo integrates with it, every period is counted in it (the robot
-    steps in place at 5 ms, a step every 0.8 s), and a step that a period is not a multiple of is refused."""
+    """``tracking.physics_timestep``: 5 ms under the whole-body QP unless set, the model's 2 ms under the
+    servos; MuJoCo integrates with it, every period is counted in it (the robot steps in place at 5 ms, a
+    step every 0.8 s), and a step that a period is not a multiple of is refused."""
     from nmpc import ConfigError
 
-    sim = ComanSimulation(short(1.7, tracking={"physics_timestep": 0.005}))
+    assert ComanSimulation(short(0.1, tracking=SERVO)).model.opt.timestep == 0.002  # the MJCF's
+    assert ComanSimulation(short(0.1, tracking={"physics_timestep": 0.002})).model.opt.timestep == 0.002
+    sim = ComanSimulation(short(1.7))
     assert sim.model.opt.timestep == 0.005
     assert (sim.replan_ticks, sim.ik_ticks, sim.step_ticks) == (10, 2, 160)
     while sim.time < 1.7 - 1e-9 and not sim.fell:

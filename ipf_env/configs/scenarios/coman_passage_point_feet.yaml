@@ -8,7 +8,10 @@
 # cannot stand still: the gait starts at once, with the CoM velocity that puts the DCM on the
 # gait's initial offset (start_moving, the whole-body QP's default). Position servos fight the
 # unactuated pendulum on a point: the torque-level whole-body QP (the default tracker) is needed,
-# here one solve per 4 ms (wbc.period; the default 10 ms drifts 1.2 m sideways over the 14 s, 6 ms falls).
+# here one solve per 4 ms (wbc.period; the default 10 ms drifts 1.2 m sideways over the 14 s, 6 ms falls),
+# on the model's 2 ms physics step (physics_timestep; at the QP's default 5 ms, with a solve every step, it
+# drifts 1.2 m sideways) and with the swing foot settling over its target for 20 % of the swing (the
+# settings this file was tuned with; the QP's default is 10 % since 0.7.0).
 nmpc: point_feet
 nmpc_overrides: {cop: {soft: false}, limits: {dcm_margin_y: 0.02}}
 plant: coman
@@ -17,4 +20,4 @@ duration: 14.0
 gait: {step_duration: 0.3, step_length: 0.1, step_width: 0.145, terrain: [[2.0, 0.02]]}
 passages: [{start_x: 0.1, end_x: 1.8, ceiling_z: 0.91, com_height_offset: -0.04}]
 replan_period: 0.05
-tracking: {lift: 0.04, swing_land_fraction: 0.9, wbc: {period: 0.004}}
+tracking: {lift: 0.04, swing_land_fraction: 0.9, settle_fraction: 0.2, physics_timestep: 0.002, wbc: {period: 0.004}}
