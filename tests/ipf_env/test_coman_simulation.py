@@ -354,10 +354,15 @@ def test_a_short_push_is_recovered_by_either_tracker(controller):
 
 def test_physics_timestep_option():
     """``tracking.physics_timestep``: 5 ms under the whole-body QP unless set, the model's 2 ms under the
-    servos; MuJoCo integrates with it, every period is counted in it (the robot steps in place at 5 ms, a
-    step every 0.8 s), and a step that a period is not a multiple of is refused."""
+    servos (the swing settling for 10 % / 20 % of the swing); MuJoCo integrates with it, every period is
+    counted in it (the robot steps in place at 5 ms, a step every 0.8 s), and a step that a period is not
+    a multiple of is refused."""
+    from ipf_env.coman.tracking import TrackingConfig
     from nmpc import ConfigError
 
+    assert (TrackingConfig().physics_timestep, TrackingConfig().settle_fraction) == (0.005, 0.1)
+    assert (TrackingConfig(**SERVO).physics_timestep, TrackingConfig(**SERVO).settle_fraction) == (None, 0.2)
+    assert TrackingConfig(settle_fraction=0.2).settle_fraction == 0.2
     assert ComanSimulation(short(0.1, tracking=SERVO)).model.opt.timestep == 0.002  # the MJCF's
     assert ComanSimulation(short(0.1, tracking={"physics_timestep": 0.002})).model.opt.timestep == 0.002
     sim = ComanSimulation(short(1.7))
