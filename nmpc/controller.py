@@ -104,7 +104,13 @@ class NMPC:
 
     # ------------------------------------------------------------------------------------
     def reset(self) -> None:
-        """Forget the previous plan and the counters."""
+        """Forget the previous plan, the counters and the structures met so far: a reset controller
+        plans as a new one does, bit for bit. (Its cache is keyed to the microsecond, and two remaining
+        times that round to the same one, 0.35 and 0.35000000000000003, would share the structure of
+        whichever came first: before 0.7.0 an env's episodes depended on the episodes before them, and
+        a sweep's results on how its episodes fell to the worker processes. The structures themselves
+        stay in the process-wide cache, keyed by the exact time.)"""
+        self._structures.clear()
         self.previous = None
         self.qp_failures = 0
         self.fallbacks = 0

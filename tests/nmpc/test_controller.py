@@ -157,6 +157,26 @@ def test_controllers_share_structures_without_changing_plans(finite_config, walk
     assert NMPC(other, walking_gait)._shared is not first._shared
 
 
+def test_a_reset_controller_plans_as_a_new_one(finite_config, walking_gait):
+    """Two remaining times that round to the same microsecond (a clock's 70 ticks of 5 ms against the
+    replan grid's 0.35 s) share a structure within one run of a controller; after a reset it plans the
+    other as a new controller does, bit for bit (before 0.7.0 it kept the first one's structure, and
+    a sweep's results depended on how its episodes fell to the worker processes)."""
+    a, b = 70 * 0.005, 0.35
+    assert a != b and round(a * 1e6) == round(b * 1e6)
+    st, support = initial_state(finite_config, walking_gait)
+
+    def plan(ctl, t_rem):
+        ctl.reset()
+        return ctl.solve(st, ctl.gait_state(0.45, support, 0, t_rem, 0.8 - t_rem), 0.45).X
+
+    seasoned = NMPC(finite_config, walking_gait)
+    plan(seasoned, a)
+    for t_rem in (b, a):
+        assert np.array_equal(plan(seasoned, t_rem), plan(NMPC(finite_config, walking_gait), t_rem))
+    assert not np.array_equal(plan(seasoned, a), plan(seasoned, b))
+
+
 def test_plan_sample_integrates_the_planned_accelerations(finite_config, walking_gait):
     """Plan.sample is eq. 2 in continuous time: from the measured state, each interval's constant
     acceleration integrated in closed form up to the sampled instant, past the horizon the last
