@@ -31,7 +31,7 @@ lock:
 	rm -rf .lockenv
 	$(PYTHON) -m venv .lockenv
 	.lockenv/bin/python -m pip install --quiet $(PIP_TOOLS)
-	.lockenv/bin/pip-compile --quiet --extra test --extra ray --strip-extras --allow-unsafe \
+	.lockenv/bin/pip-compile --quiet --extra rl --extra test --extra ray --strip-extras --allow-unsafe \
 	    --no-emit-index-url --no-emit-find-links --no-emit-trusted-host $(LOCK_ARGS) \
 	    --output-file $(LOCK) pyproject.toml requirements.in
 	rm -rf .lockenv

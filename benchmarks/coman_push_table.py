@@ -4,7 +4,7 @@
 
 For ``ablation_ankle`` (ankle only), ``ablation_ankle_hip`` (ankle + hip) and
 ``finite_feet`` (ankle + hip + stepping + height), the push of
-``ipf_env/configs/scenarios/coman_push_step_in_place.yaml`` (forward, 0.1 s; 2.4 s on the
+``configs/scenarios/coman_push_step_in_place.yaml`` (forward, 0.1 s; 2.4 s on the
 setup's clock is mid-step) is applied at every force of a ``--step`` N grid and every
 onset of ``--onsets`` (on that clock the gait starts at 1.2 s; one step is 0.8 s), on the MuJoCo COMAN and
 on the reduced IPF plant (same NMPC, same gait, same push on the gait clock). The largest
@@ -29,9 +29,9 @@ import numpy as np
 from tqdm.auto import tqdm
 
 from ipf_env.coman.simulation import ComanSimulation
+from ipf_env.core.pushes import Push
+from ipf_env.core.scenario import load_scenario
 from ipf_env.ipf.simulation import IPFSimulation
-from ipf_env.scenarios.config import load_scenario
-from ipf_env.scenarios.pushes import Push
 from tuning.cells import ResultStore
 from tuning.executor import add_executor_arguments, make_executor
 

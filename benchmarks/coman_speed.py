@@ -29,7 +29,7 @@ import mujoco  # noqa: E402
 
 import ipf_env.coman.simulation as coman_simulation  # noqa: E402
 from benchmarks.env_speed import humanoid_v5  # noqa: E402
-from ipf_env.scenarios.config import load_scenario  # noqa: E402
+from ipf_env.core.scenario import load_scenario  # noqa: E402
 
 
 class _TimedMujoco:

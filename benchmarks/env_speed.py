@@ -4,8 +4,8 @@
 
 Random actions (new cost weights every step, as a learned scheduler gives; ``ComanPush-v0`` also
 with action 0, the configured NMPC), default settings, resets included, after ``--warmup`` untimed
-steps per env (the first steps load the compiled kernels from Numba's cache, about 0.3 s once per
-process, reported as ``warmup_s``). ``ComanPush-v0`` runs twice more: the default tracker (the
+steps per env (the first steps load the compiled kernels from Numba's cache, once per process;
+their time is reported as ``warmup_s``). ``ComanPush-v0`` runs twice more: the default tracker (the
 whole-body QP) with action 0, and the servos.
 
 This machine is shared and its speed drifts from one second to the next, so the reference is

@@ -17,9 +17,9 @@ from pathlib import Path
 
 from tqdm.auto import tqdm
 
+from ipf_env.core.pushes import Push
+from ipf_env.core.scenario import load_scenario
 from ipf_env.ipf.simulation import run_ipf
-from ipf_env.scenarios.config import load_scenario
-from ipf_env.scenarios.pushes import Push
 from tuning.cells import ResultStore
 from tuning.executor import add_executor_arguments, make_executor
 

@@ -25,8 +25,8 @@ import numpy as np
 import qpsolvers
 from tqdm.auto import tqdm
 
+from ipf_env.core.scenario import load_scenario
 from ipf_env.ipf.simulation import run_ipf
-from ipf_env.scenarios.config import load_scenario
 from nmpc import NMPC
 
 PAPER_EPS = {1: 1e-2, 2: 2e-6, 3: 1e-8, 4: 4e-9, 5: 8e-10, 6: 2e-10}

@@ -13,8 +13,8 @@ os.environ.setdefault("OPENBLAS_THREAD_TIMEOUT", "4")
 
 from gymnasium.envs.registration import register, registry  # noqa: E402
 
-from ipf_env.scenarios.config import Scenario, load_scenario  # noqa: E402
-from ipf_env.scenarios.pushes import Push  # noqa: E402
+from ipf_env.core.pushes import Push  # noqa: E402
+from ipf_env.core.scenario import Scenario, load_scenario  # noqa: E402
 
 __all__ = ["Push", "Scenario", "load_scenario", "ENV_IDS"]
 __version__ = "0.7.0"

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import math
 import numbers
+import typing
 from importlib.resources import files
 from operator import itemgetter
 from pathlib import Path
@@ -20,8 +21,8 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_valida
 
 from .exceptions import ConfigError
 
-#: Folder of the shipped NMPC configs (package data ``nmpc/configs``: Table II and the ablations).
-CONFIG_DIR = Path(str(files("nmpc") / "configs"))
+#: Folder of the shipped NMPC configs (``configs/nmpc``, package data ``nmpc.configs``: Table II and the ablations).
+CONFIG_DIR = Path(str(files("nmpc.configs")))
 
 #: Names of the 18 weights of Table II, in the paper's order.
 WEIGHT_NAMES: tuple[str, ...] = (
@@ -290,14 +291,44 @@ class NMPCConfig(_Frozen):
         return self.model_copy(update={"cop": CopConfig(**{**self.cop.model_dump(), **changes})})
 
 
-def format_validation_error(error: ValidationError, source: str) -> str:
-    """One line per problem: the dotted field path, the value and pydantic's reason."""
+def format_validation_error(error: ValidationError, source: str, model: type[BaseModel] | None = None) -> str:
+    """One line per problem: the dotted field path, the value and pydantic's reason; for an unknown
+    key, the names allowed there (found from ``model``, the model that was validated)."""
     lines = [f"invalid config {source}:"]
     for item in error.errors():
         path = ".".join(str(p) for p in item["loc"]) or "<root>"
         value = item.get("input")
-        lines.append(f"  {path} = {value!r}: {item['msg']}")
+        line = f"  {path} = {value!r}: {item['msg']}"
+        holder = _model_at(model, item["loc"][:-1]) if model is not None and item["type"] == "extra_forbidden" else None
+        if holder is not None:
+            line += f"; allowed: {', '.join(holder.model_fields)}"
+        lines.append(line)
     return "\n".join(lines)
+
+
+def _model_at(model: type[BaseModel], loc: tuple) -> type[BaseModel] | None:
+    """The model that the field path ``loc`` of ``model`` leads to (list indices and union tags
+    skipped), or None where it leads to no model."""
+    current = model
+    for part in loc:
+        field = current.model_fields.get(part) if isinstance(part, str) else None
+        if field is None:
+            continue
+        current = _model_in(field.annotation)
+        if current is None:
+            return None
+    return current
+
+
+def _model_in(annotation: object) -> type[BaseModel] | None:
+    """The pydantic model inside a field's annotation (``X``, ``X | None``, ``tuple[X, ...]``)."""
+    if isinstance(annotation, type) and issubclass(annotation, BaseModel):
+        return annotation
+    for arg in typing.get_args(annotation):
+        found = _model_in(arg)
+        if found is not None:
+            return found
+    return None
 
 
 def resolve_config_path(name_or_path: str | Path, folder: Path, kind: str) -> Path:
@@ -323,7 +354,7 @@ def validate(model: type[BaseModel], data: object, source: str = "<dict>"):
     try:
         return model(**data)
     except ValidationError as e:
-        raise ConfigError(format_validation_error(e, source)) from e
+        raise ConfigError(format_validation_error(e, source, model)) from e
 
 
 def parse_nmpc_config(data: dict, source: str = "<dict>") -> NMPCConfig:
@@ -332,7 +363,7 @@ def parse_nmpc_config(data: dict, source: str = "<dict>") -> NMPCConfig:
 
 
 def load_nmpc_config(name_or_path: str | Path) -> NMPCConfig:
-    """Load a shipped config by name (``nmpc/configs/<name>.yaml``) or a YAML path into a validated config."""
+    """Load a shipped config by name (``configs/nmpc/<name>.yaml``) or a YAML path into a validated config."""
     path = resolve_config_path(name_or_path, CONFIG_DIR, "nmpc")
     with open(path) as f:
         data = yaml.safe_load(f)

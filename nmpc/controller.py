@@ -37,9 +37,9 @@ from .sqp import solve_sqp
 _SHARED_STRUCTURES: dict[tuple, dict[tuple[float, int], ProblemStructure]] = {}
 _MAX_SHARED_CONFIGS = 4
 # per configuration (about 0.22 MB each): a table that grows past it starts again. Fixed timing
-# uses 32 on the shipped configs; adaptive timing meets hundreds of distinct remaining times
-# (724 in 3000 random-action steps of ComanPush-v0), so the bound keeps the shared part under
-# about 60 MB per configuration (what a controller keeps for itself is its own cache)
+# meets one remaining time per replan of a step and side; adaptive timing meets hundreds of
+# distinct remaining times, so the bound keeps the shared part under about 60 MB per
+# configuration (what a controller keeps for itself is its own cache)
 _MAX_SHARED_STRUCTURES = 256
 
 
@@ -107,9 +107,9 @@ class NMPC:
         """Forget the previous plan, the counters and the structures met so far: a reset controller
         plans as a new one does, bit for bit. (Its cache is keyed to the microsecond, and two remaining
         times that round to the same one, 0.35 and 0.35000000000000003, would share the structure of
-        whichever came first: before 0.7.0 an env's episodes depended on the episodes before them, and
-        a sweep's results on how its episodes fell to the worker processes. The structures themselves
-        stay in the process-wide cache, keyed by the exact time.)"""
+        whichever came first: kept across a reset, an env's episodes would depend on the episodes
+        before them, and a sweep's results on how its episodes fell to the worker processes. The
+        structures themselves stay in the process-wide cache, keyed by the exact time.)"""
         self._structures.clear()
         self.previous = None
         self.qp_failures = 0

@@ -51,7 +51,7 @@ class _QPIndex:
         lb, ub = structure.acc_lb, structure.acc_ub
         self.fixed = fixed = structure.pinned.copy()
         self.free = free = np.nonzero(~fixed)[0]
-        # H[free][:, free] as one gather from the flattened H (a third of np.ix_'s cost)
+        # H[free][:, free] as one gather from the flattened H (one take, not np.ix_'s two-axis indexing)
         self.free_square = (free[:, None] * lay.n_total + free[None, :]).ravel()
         self.n_free = len(free)
         self.A_free = structure.A_lin[:, free]

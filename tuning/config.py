@@ -1,4 +1,4 @@
-"""Typed training configuration (shipped: ``tuning/configs/*.yaml``); errors name the field."""
+"""Typed training configuration (shipped: ``configs/tuning/*.yaml``); errors name the field."""
 
 from __future__ import annotations
 
@@ -11,8 +11,8 @@ from pydantic import BaseModel, ConfigDict, Field
 
 from nmpc.config import resolve_config_path, validate
 
-#: Folder of the shipped training configs (package data ``tuning/configs``).
-CONFIG_DIR = Path(str(files("tuning") / "configs"))
+#: Folder of the shipped training configs (``configs/tuning``; package data ``tuning.configs``).
+CONFIG_DIR = Path(str(files("tuning.configs")))
 
 
 class _Frozen(BaseModel):

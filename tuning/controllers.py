@@ -88,7 +88,7 @@ class PolicyController:
 def one_torch_thread() -> None:
     """One torch thread per process: the policies are small MLPs, and torch's default of one
     OpenMP thread per core spins between calls, taking the cores from the simulations running
-    beside it (a PPO run on `ComanPush-v0` with 2 env processes: 3.7x slower, docs/tuning.md)."""
+    beside it (docs/tuning.md)."""
     import torch
 
     torch.set_num_threads(1)

@@ -89,8 +89,8 @@ def replay_buffer_path(checkpoint: Path) -> Path:
 
 
 def latest_checkpoint(run_dir: Path, need_replay_buffer: bool = False) -> Path | None:
-    """The newest complete checkpoint of the run; unreadable ones (a run killed mid-save by an older
-    version, a full disk), or, with ``need_replay_buffer`` (SAC), ones whose replay buffer is missing
+    """The newest complete checkpoint of the run; unreadable ones (a torn or truncated file, a full
+    disk), or, with ``need_replay_buffer`` (SAC), ones whose replay buffer is missing
     or empty, are reported and skipped."""
     found = []
     for p in (run_dir / "checkpoints").glob("rl_model_*_steps.zip"):
@@ -229,7 +229,7 @@ def train(cfg: TrainConfig, run_dir: Path, resume: bool = False, progress: bool 
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m tuning.train", description=__doc__.splitlines()[0])
-    parser.add_argument("--config", help="a shipped config name (tuning/configs/<name>.yaml, e.g. ppo) or a YAML path")
+    parser.add_argument("--config", help="a shipped config name (configs/tuning/<name>.yaml, e.g. ppo) or a YAML path")
     parser.add_argument("--out", help="run folder (default runs/tuning/<name>)")
     parser.add_argument("--resume", help="continue this run folder from its last checkpoint")
     parser.add_argument("--total-timesteps", type=int, help="override total_timesteps")

@@ -343,6 +343,6 @@ def actuator_commands(tau, limits, qpos, qvel, act_qpos, act_dof, qdd, kp, kd, t
 
 
 def parameters(config, mass: float, gravity: float) -> np.ndarray:
-    """:func:`assemble`'s parameter vector from a :class:`~ipf_env.coman.wbc.WBCConfig`."""
+    """:func:`assemble`'s parameter vector from a :class:`~ipf_env.core.tracking_config.WBCConfig`."""
     values = {"mass": mass, "gravity": gravity}
     return np.array([float(values[k]) if k in values else float(getattr(config, k)) for k in PARAMETERS])

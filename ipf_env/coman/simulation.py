@@ -12,7 +12,7 @@ the DCM on the gait's initial offset (``tracking.start_moving``); the servos fir
 weight in double support onto the first stance foot, reaching that offset at rest, and the gait
 starts at ``tracking.weight_shift_duration`` (1.2 s; ``gait_start``). Pushes and outputs use the
 simulation clock. With adaptive step timing a step ends when the plan says or at touchdown
-(:class:`~ipf_env.scenarios.step_clock.StepClock`).
+(:class:`~ipf_env.core.step_clock.StepClock`).
 :class:`ComanSimulation` advances one control period per :meth:`control_step`, like
 :class:`~ipf_env.ipf.simulation.IPFSimulation`.
 """
@@ -32,13 +32,14 @@ from ipf_env.coman.model import OTHER, ComanIndex, index_model, scene_path
 from ipf_env.coman.references import joint_targets
 from ipf_env.coman.startup import start_moving, weight_shift
 from ipf_env.coman.trackers import Tracker, make_tracker
-from ipf_env.coman.tracking import SwingFoot, TrackingConfig, WholeBodyTracker, roll_pitch
-from ipf_env.scenarios.config import Scenario
-from ipf_env.scenarios.protocol import ticks
-from ipf_env.scenarios.pushes import Push, force_at
-from ipf_env.scenarios.results import Recorder, SimulationResult
-from ipf_env.scenarios.step_clock import StepClock
-from ipf_env.scenarios.summary import RECORD_PERIOD, summarize
+from ipf_env.coman.tracking import SwingFoot, WholeBodyTracker, roll_pitch
+from ipf_env.core.protocol import ticks
+from ipf_env.core.pushes import Push, force_at
+from ipf_env.core.results import Recorder, SimulationResult
+from ipf_env.core.scenario import Scenario
+from ipf_env.core.step_clock import StepClock
+from ipf_env.core.summary import RECORD_PERIOD, summarize
+from ipf_env.core.tracking_config import TrackingConfig
 from nmpc import NMPC, IPFState
 from nmpc.exceptions import ConfigError
 
@@ -105,8 +106,7 @@ class ComanSimulation:
             controller = NMPC(cfg, self.gait, scenario.replan_period)
         self.controller = controller
         self.omega = controller.config.model.omega
-        if self.tracking.physics_timestep is not None:
-            self.model.opt.timestep = self.tracking.physics_timestep
+        self.model.opt.timestep = self.tracking.physics_timestep
         self.tracker = WholeBodyTracker(self.model, self.ix, self.tracking, self.home_qpos)
         h = self.model.opt.timestep
         self.h = h

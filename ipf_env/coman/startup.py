@@ -15,7 +15,7 @@ import numpy as np
 
 from ipf_env.coman.model import OTHER
 from ipf_env.coman.tracking import min_jerk
-from ipf_env.scenarios.pushes import force_at
+from ipf_env.core.pushes import force_at
 from nmpc.gait import periodic_initial_state
 
 if TYPE_CHECKING:

@@ -23,7 +23,7 @@ import numpy as np
 from ipf_env.coman.model import OTHER
 from ipf_env.coman.qp_pieces import actuator_commands
 from ipf_env.coman.wbc import WholeBodyQP
-from ipf_env.scenarios.protocol import ticks
+from ipf_env.core.protocol import ticks
 from nmpc.exceptions import ConfigError
 
 if TYPE_CHECKING:

@@ -20,106 +20,14 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Literal
 
 import mujoco
 import numpy as np
 from numba import njit
-from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 from ipf_env.coman.ik import level_body_ik, roll_pitch  # noqa: F401 (roll_pitch re-exported)
 from ipf_env.coman.model import ComanIndex
-from ipf_env.coman.wbc import WBCConfig
-
-#: MuJoCo's step under the whole-body QP, s (0.7.0; the model file's 2 ms before, and for the servos)
-WBC_PHYSICS_TIMESTEP = 0.005
-
-
-class TrackingConfig(BaseModel):
-    """Options of the whole-body tracking controller."""
-
-    model_config = ConfigDict(frozen=True, extra="forbid")
-
-    ik_period: float = Field(0.01, gt=0.0, le=0.05, description="IK update period, s (joint targets interpolated between)")
-    physics_timestep: float | None = Field(
-        None, gt=0.0, le=0.01,
-        description="MuJoCo's physics step, s; None: 0.005 for the whole-body QP (which still solves every "
-                    "wbc.period and at each touchdown), the model's 0.002 for the servos (stiff position "
-                    "servos). Every period (replan, IK, wbc.period, step duration, weight shift) must be a "
-                    "whole number of it. 5 ms runs the robot about 20 % faster than 2 ms (docs/coman.md, Speed)")
-    lift: float = Field(0.05, ge=0.0, le=0.2, description="swing foot lift above the higher support, m")
-    hold_fraction: float = Field(0.2, ge=0.0, lt=0.8, description="fraction of the step before the swing foot lifts")
-    settle_fraction: float | None = Field(
-        None, ge=0.0, lt=0.5,
-        description="fraction of the swing with the foot over its target; None: 0.1 for the whole-body QP "
-                    "(0.7.0; 0.2 before: the later re-targeting recovers larger pushes, docs/coman.md), 0.2 for "
-                    "the servos")
-    touchdown_depth: float = Field(0.002, ge=0.0, le=0.02, description="landing target below the terrain, m (ensures contact)")
-    weight_shift_duration: float | None = Field(
-        None, ge=0.0, le=5.0,
-        description="initial double-support weight shift, s (0: start stepping at once, as point feet must); "
-                    "None: 1.2 for the servos, 0 for the whole-body QP (which starts moving instead)")
-    com_height_offset: float = Field(
-        0.0, ge=-0.1, le=0.02,
-        description="NMPC h_c_ref = CoM height of the home posture + this, m (negative: more knee bend)")
-    com_feedback: float = Field(0.0, ge=0.0, le=50.0, description="extra CoM position feedback gain in the IK target, 1/s")
-    velocity_lead: bool = Field(True, description="servo set-point lead (kv/kp) qdot_ref: damp the velocity error, not the velocity")
-    waist_velocity_lead: bool = Field(True, description="the same lead on the waist joints (the flywheel)")
-    state_feedback_gain: float = Field(
-        0.3, ge=0.0, le=1.0,
-        description="NMPC initial state = prediction + gain (measurement - prediction); 1 = raw measurement. "
-                    "0.3: the largest on a 0.05 grid with a step of margin at which every shipped robot "
-                    "scenario passes (the stairs fall from 0.4)")
-    angle_feedback_gain: float | None = Field(
-        None, ge=0.0, le=1.0, description="observer gain of the body angles (None: state_feedback_gain)")
-    innovation_low: float = Field(0.01, ge=0.0, description="DCM innovation below which the gain is state_feedback_gain, m")
-    innovation_high: float = Field(0.03, gt=0.0, description="DCM innovation above which the measurement is taken whole, m")
-    controller: Literal["servo", "wbc"] = Field(
-        "wbc", description="wbc: torque-level whole-body QP (ipf_env.coman.wbc; point feet, or box feet with corner "
-                           "forces and a CoP task; starts without a weight shift); servo: IK joint targets to the "
-                           "position servos")
-    wbc: WBCConfig = Field(default_factory=WBCConfig, description="gains and weights of the whole-body QP")
-    start_moving: bool | None = Field(
-        None, description="start the gait with the CoM velocity that puts the DCM on the gait's initial offset "
-                          "(as the IPF plants start; point feet cannot shift their weight standing); None: "
-                          "True for the whole-body QP, False for the servos")
-    min_step_duration: float = Field(
-        0.3, gt=0.0, le=2.0, description="shortest step the robot's swing can make, s: adaptive step timing "
-                                         "(timing.adaptive) shortens steps no further (0.2 s falls where 0.3 s recovers)")
-    swing_speed: float | None = Field(
-        None, gt=0.0, le=10.0, description="m/s the robot's swing foot covers along x and y: with adaptive step "
-                                           "timing the NMPC plans the landing point within reach of the swing foot "
-                                           "in the remaining time (timing.swing_speed); None (default): no limit "
-                                           "(1.0 and 1.5 measured no better, docs/nmpc.md)")
-    swing_land_fraction: float = Field(
-        1.0, gt=0.5, le=1.0, description="the swing foot reaches the ground at this fraction of the swing")
-    torso_feedback: float = Field(
-        0.0, ge=0.0, le=3.0,
-        description="stance hip (HipLat, HipSag) set points += this x (measured - planned) torso world roll/pitch, "
-                    "rad/rad; for point feet, whose passive ankle leaves the torso's world angle to the stance hip")
-
-
-    @property
-    def landing_phase(self) -> float:
-        """Fraction of the step at which the swing foot should be on the ground again."""
-        return self.hold_fraction + (1.0 - self.hold_fraction) * self.swing_land_fraction
-
-    @model_validator(mode="after")
-    def _resolve_start(self) -> TrackingConfig:
-        """The start, physics step and swing that go with the controller, where the file does not say:
-        the servos shift the weight for 1.2 s and then step, integrated at the model's 2 ms, the swing
-        foot over its target for the last 20 % of the swing; the QP starts stepping at once, moving (as
-        the IPF plants), integrated at 5 ms, the swing foot settling for the last 10 %."""
-        wbc = self.controller == "wbc"
-        if self.weight_shift_duration is None:
-            object.__setattr__(self, "weight_shift_duration", 0.0 if wbc else 1.2)
-        if self.start_moving is None:
-            object.__setattr__(self, "start_moving", wbc)
-        if self.physics_timestep is None and wbc:
-            object.__setattr__(self, "physics_timestep", WBC_PHYSICS_TIMESTEP)
-        if self.settle_fraction is None:
-            object.__setattr__(self, "settle_fraction", 0.1 if wbc else 0.2)
-        return self
+from ipf_env.core.tracking_config import TrackingConfig
 
 
 @njit(cache=True, error_model="numpy")

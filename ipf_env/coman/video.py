@@ -11,7 +11,7 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
 
-from ipf_env.scenarios.pushes import force_at  # noqa: E402
+from ipf_env.core.pushes import force_at  # noqa: E402
 
 #: Scale of the push arrow, m per N.
 ARROW_SCALE = 0.003

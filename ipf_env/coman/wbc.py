@@ -35,11 +35,10 @@ QP keeps the previous torques and is counted (``wbc_failures`` in the summary).
 
 from __future__ import annotations
 
-from typing import Literal, NamedTuple
+from typing import NamedTuple
 
 import mujoco
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field
 
 from ipf_env.coman.model import OTHER
 from ipf_env.coman.qp_pieces import (
@@ -50,50 +49,8 @@ from ipf_env.coman.qp_pieces import (
     parameters,
 )
 from ipf_env.coman.qp_problem import WholeBodyProblem
+from ipf_env.core.tracking_config import WBCConfig
 from nmpc.exceptions import ConfigError
-
-
-class WBCConfig(BaseModel):
-    """Gains (1/s^2, 1/s) and task weights of the whole-body QP."""
-
-    model_config = ConfigDict(frozen=True, extra="forbid")
-
-    kp_com: float = Field(100.0, ge=0.0)
-    kd_com: float = Field(20.0, ge=0.0)
-    kp_torso: float = Field(400.0, ge=0.0)
-    kd_torso: float = Field(40.0, ge=0.0)
-    kp_level: float = Field(400.0, ge=0.0, description="pelvis and feet orientation")
-    kd_level: float = Field(40.0, ge=0.0)
-    kp_swing: float = Field(2500.0, ge=0.0)
-    kd_swing: float = Field(100.0, ge=0.0)
-    kp_posture: float = Field(100.0, ge=0.0)
-    kd_posture: float = Field(20.0, ge=0.0)
-    w_force: float = Field(0.1, ge=0.0, description="weight of the centroidal force task, per N^2")
-    w_cop: float = Field(1.0, ge=0.0, description="box feet: weight of the CoP task (moment of the contact "
-                                                  "forces about the planned CoP), per (N m)^2; 1.0 recovers 45 % more "
-                                                  "on the weakest push columns than 0.1 (docs/coman.md)")
-    w_torso: float = Field(1.0, ge=0.0)
-    w_pelvis: float = Field(0.3, ge=0.0)
-    w_swing: float = Field(10.0, ge=0.0)
-    w_feet_level: float = Field(1.0, ge=0.0)
-    w_posture: float = Field(0.01, ge=0.0, description="legs and waist toward the IK solution")
-    w_arms: float = Field(0.3, ge=0.0, description="arms toward the home posture (they must not swing up)")
-    regularization: float = Field(1e-6, gt=0.0)
-    friction: float = Field(0.7, gt=0.0, le=2.0, description="friction pyramid coefficient")
-    min_normal_force: float = Field(5.0, ge=0.0, description="N")
-    joint_limit_horizon: float = Field(
-        0.1, ge=0.0, description="s; the joint accelerations keep every actuated joint inside its range over this "
-                                 "horizon (a joint at its stop takes a constraint force the QP does not model); 0: off")
-    period: float | None = Field(
-        0.01, gt=0.0, le=0.02, description="s between two QP solves (joint-level feedback about the QP's predicted "
-                                           "motion in between); None: every physics step")
-    joint_feedback: float = Field(
-        0.3, ge=0.0, le=2.0, description="gains of that feedback, times the model's servo gains (0: torques held). "
-                                         "0 to 0.5 pass every shipped scenario at period 0.01; 1.0 falls on the stairs")
-    solver: str = Field("daqp", description="qpsolvers backend")
-    contacts: Literal["stance", "measured"] = Field(
-        "measured", description="stance: the scheduled stance foot is the one contact; measured: the feet that "
-                              "touch the ground now (double support, early or late touchdowns, flight)")
 
 
 class _Layout(NamedTuple):

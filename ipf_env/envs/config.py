@@ -4,13 +4,15 @@ the weight groups of the action, the scenario each env simulates."""
 from __future__ import annotations
 
 import math
+from functools import cache
 from typing import Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
-from ipf_env.ipf.plant import PlantConfig
-from ipf_env.scenarios.config import Scenario
-from ipf_env.scenarios.pushes import Push
+from ipf_env.core.plant_config import PlantConfig
+from ipf_env.core.pushes import Push
+from ipf_env.core.scenario import DEFAULT_REPLAN_PERIOD, Scenario, deep_merge, load_scenario
+from ipf_env.core.tracking_config import TrackingConfig
 from nmpc.config import WEIGHT_NAMES, validate
 from nmpc.gait import GaitConfig
 
@@ -37,7 +39,7 @@ class PushEnvConfig(BaseModel):
     step_duration: float | None = Field(
         None, gt=0.0, le=1.0, description="T, s; default 0.8 finite / 0.2 point (0.3 point feet on the robot)")
     step_width: float = Field(0.145, gt=0.05, le=0.3, description="step width, m")
-    replan_period: float = Field(0.05, gt=0.0, le=0.1, description="simulated seconds per env step")
+    replan_period: float = Field(DEFAULT_REPLAN_PERIOD, gt=0.0, le=0.1, description="simulated seconds per env step")
     episode_duration: float = Field(6.0, gt=0.0, le=600.0, description="simulated seconds before truncation")
     adjusted_weights: str | tuple[str, ...] = Field(
         "strategies", description="'strategies' (5 groups), 'all' (18 weights) or a list of weight names")
@@ -57,9 +59,9 @@ class PushEnvConfig(BaseModel):
     upright_weight: float = Field(1.0, ge=0.0)
     action_weight: float = Field(0.05, ge=0.0)
     fall_penalty: float = Field(50.0, ge=0.0)
-    tracking: dict[str, Any] = Field(
-        default_factory=dict, description="ComanPush: COMAN tracking options (TrackingConfig), e.g. "
-                                          "{'controller': 'servo'}; default the whole-body QP")
+    tracking: TrackingConfig = Field(
+        default_factory=TrackingConfig, description="ComanPush: the robot's tracking options (TrackingConfig), e.g. "
+                                                    "{'controller': 'servo'}; default the whole-body QP")
     plant_options: PlantConfig = Field(
         PlantConfig(), description="IPFPush: options of the reduced plant (ipf_env.ipf.plant.PlantConfig), "
                                           "e.g. {'swing_speed': 1.5}")
@@ -93,8 +95,10 @@ class PushEnvConfig(BaseModel):
             raise ValueError(f"push_force_range must be >= 0, got {self.push_force_range}")
         if self.plant == "coman" and self.plant_options != PlantConfig():
             raise ValueError(f"plant_options = {self.plant_options.model_dump(exclude_defaults=True)} are the reduced "
-                             "plant's; plant 'coman' "
-                             "takes tracking options instead")
+                             "plant's; plant 'coman' takes tracking options instead")
+        if self.plant != "coman" and self.tracking.model_fields_set:
+            raise ValueError(f"tracking = {self.tracking.model_dump(exclude_unset=True)} are the robot's; plant "
+                             f"{self.plant!r} takes plant_options instead")
         return self
 
     @property
@@ -122,23 +126,26 @@ class PushEnvConfig(BaseModel):
         gait = GaitConfig(step_duration=T, step_length=self.step_length if self.walking else 0.0,
                           step_width=self.step_width)
         nmpc = self.nmpc or ("finite_feet" if self.feet == "finite" else "point_feet")
-        overrides, tracking = {}, dict(self.tracking)
-        if robot_points and self.nmpc is None:  # the shipped point-foot robot scenario's settings
-            overrides = COMAN_POINT_FEET["nmpc_overrides"]
-            tracking = {**COMAN_POINT_FEET["tracking"], **tracking}
+        overrides, tracking = {}, self.tracking
+        if robot_points and self.nmpc is None:  # the settings of the shipped point-foot robot scenario
+            robot = point_feet_robot()
+            overrides = robot.nmpc_overrides
+            tracking = deep_merge(robot.tracking.model_dump(exclude_unset=True),
+                                  self.tracking.model_dump(exclude_unset=True))
         return Scenario(name="push_env", nmpc=nmpc, nmpc_overrides=overrides, plant=self.plant, duration=duration,
                         gait=gait, replan_period=self.replan_period, tracking=tracking,
                         plant_options=self.plant_options)
 
 
-#: Point feet on the robot: the settings of the shipped ``coman_passage_point_feet`` scenario (hard
-#: CoP, lateral DCM bounds 2 cm inside, T = 0.3 s, a lower lift that lands at 90 % of the swing, one
-#: QP per 4 ms, on a 2 ms physics step, the swing settling for 20 %); docs/coman.md says why each is needed.
-COMAN_POINT_FEET = {
-    "nmpc_overrides": {"cop": {"soft": False}, "limits": {"dcm_margin_y": 0.02}},
-    "tracking": {"lift": 0.04, "swing_land_fraction": 0.9, "settle_fraction": 0.2, "physics_timestep": 0.002,
-                 "wbc": {"period": 0.004}},
-}
+#: The shipped scenario whose NMPC overrides and tracking options the point-foot robot env takes.
+POINT_FEET_ROBOT_SCENARIO = "coman_passage_point_feet"
+
+
+@cache
+def point_feet_robot() -> Scenario:
+    """The shipped point-foot robot scenario (hard CoP, lateral DCM bounds 2 cm inside, T = 0.3 s,
+    one QP per 4 ms on a 2 ms physics step): its settings are the env's with ``feet="point"``."""
+    return load_scenario(POINT_FEET_ROBOT_SCENARIO)
 
 
 def parse_env_config(kwargs: dict[str, Any]) -> PushEnvConfig:

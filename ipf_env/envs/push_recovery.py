@@ -38,13 +38,13 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from ipf_env.envs.config import COMAN_POINT_FEET, STRATEGY_GROUPS, PushEnvConfig, parse_env_config
-from ipf_env.scenarios.protocol import Simulation
-from ipf_env.scenarios.pushes import Push
+from ipf_env.core.protocol import Simulation
+from ipf_env.core.pushes import Push
+from ipf_env.envs.config import STRATEGY_GROUPS, PushEnvConfig, parse_env_config
 from nmpc.config import WEIGHT_NAMES
 from nmpc.exceptions import ConfigError
 
-__all__ = ["COMAN_POINT_FEET", "OBS_BOUND", "STRATEGY_GROUPS", "ComanPushEnv", "IPFPushEnv", "PushEnvConfig",
+__all__ = ["OBS_BOUND", "STRATEGY_GROUPS", "ComanPushEnv", "IPFPushEnv", "PushEnvConfig",
            "PushRecoveryEnv", "parse_env_config"]
 
 #: Every observation entry is clipped to this magnitude (finite bounds for the spaces).

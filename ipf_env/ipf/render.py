@@ -9,7 +9,7 @@ import numpy as np  # noqa: E402
 from matplotlib.backends.backend_agg import FigureCanvasAgg  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
 
-from ipf_env.scenarios.pushes import force_at  # noqa: E402
+from ipf_env.core.pushes import force_at  # noqa: E402
 
 
 def render_ipf(sim, width: int, height: int) -> np.ndarray:

@@ -13,13 +13,13 @@ from collections.abc import Sequence
 import numpy as np
 from tqdm.auto import tqdm
 
+from ipf_env.core.protocol import ticks
+from ipf_env.core.pushes import Push, force_at
+from ipf_env.core.results import Recorder, SimulationResult
+from ipf_env.core.scenario import COMAN_SOLE_X, COMAN_SOLE_Y, Scenario
+from ipf_env.core.step_clock import StepClock
+from ipf_env.core.summary import RECORD_PERIOD, summarize
 from ipf_env.ipf.plant import IPFPlant, swing_reach
-from ipf_env.scenarios.config import COMAN_SOLE_X, COMAN_SOLE_Y, Scenario
-from ipf_env.scenarios.protocol import ticks
-from ipf_env.scenarios.pushes import Push, force_at
-from ipf_env.scenarios.results import Recorder, SimulationResult
-from ipf_env.scenarios.step_clock import StepClock
-from ipf_env.scenarios.summary import RECORD_PERIOD, summarize
 from nmpc import NMPC, IPFState
 from nmpc.exceptions import ConfigError
 from nmpc.gait import periodic_initial_state

@@ -9,14 +9,15 @@ import argparse
 import json
 import sys
 
-from ipf_env.scenarios.config import load_scenario
+from ipf_env.core.scenario import load_scenario
+from ipf_env.scenarios.plotting import plot_result
 from ipf_env.scenarios.runner import run_scenario
 from nmpc.exceptions import ConfigError
 
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m ipf_env.scenarios", description=__doc__.splitlines()[0])
-    parser.add_argument("scenario", help="shipped scenario name (ipf_env/configs/scenarios/<name>.yaml) or a YAML path")
+    parser.add_argument("scenario", help="shipped scenario name (configs/scenarios/<name>.yaml) or a YAML path")
     parser.add_argument("--out", required=True, help="output folder")
     parser.add_argument("--plant", choices=["ipf", "ipf_ideal", "coman"], help="override the file's plant")
     parser.add_argument("--video", help="render an MP4 of the run (plant coman)")
@@ -29,7 +30,9 @@ def main(argv: list[str] | None = None) -> int:
     except ConfigError as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
-    out = result.save(args.out, plot=not args.no_plot)
+    out = result.save(args.out)
+    if not args.no_plot:
+        plot_result(result, out / "plot.png")
     s = result.summary
     print(json.dumps({k: s[k] for k in ("scenario", "plant", "fell", "fall_time", "max_abs_slack_m",
                                         "dcm_violations", "qp_failures", "solve_time_ms")}))

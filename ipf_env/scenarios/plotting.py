@@ -11,7 +11,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.patches import Rectangle  # noqa: E402
 
-from ipf_env.scenarios.config import COMAN_SOLE_X, COMAN_SOLE_Y  # noqa: E402
+from ipf_env.core.scenario import COMAN_SOLE_X, COMAN_SOLE_Y  # noqa: E402
 
 
 def _shade_pushes(ax, pushes) -> None:

@@ -2,8 +2,8 @@
 
 from __future__ import annotations
 
-from ipf_env.scenarios.config import Scenario
-from ipf_env.scenarios.results import SimulationResult
+from ipf_env.core.results import SimulationResult
+from ipf_env.core.scenario import Scenario
 
 
 def run_scenario(scenario: Scenario, plant: str | None = None, progress: bool = False,

@@ -9,8 +9,9 @@ import numpy as np
 import pytest
 
 from ipf_env.coman.simulation import ComanSimulation, run_coman
-from ipf_env.scenarios.config import load_scenario, parse_scenario
-from ipf_env.scenarios.pushes import Push
+from ipf_env.core.pushes import Push
+from ipf_env.core.scenario import load_scenario, parse_scenario
+from nmpc.exceptions import ConfigError
 
 
 def short(duration, pushes=(), tracking=None, **gait):
@@ -357,11 +358,11 @@ def test_physics_timestep_option():
     servos (the swing settling for 10 % / 20 % of the swing); MuJoCo integrates with it, every period is
     counted in it (the robot steps in place at 5 ms, a step every 0.8 s), and a step that a period is not
     a multiple of is refused."""
-    from ipf_env.coman.tracking import TrackingConfig
+    from ipf_env.core.tracking_config import TrackingConfig
     from nmpc import ConfigError
 
     assert (TrackingConfig().physics_timestep, TrackingConfig().settle_fraction) == (0.005, 0.1)
-    assert (TrackingConfig(**SERVO).physics_timestep, TrackingConfig(**SERVO).settle_fraction) == (None, 0.2)
+    assert (TrackingConfig(**SERVO).physics_timestep, TrackingConfig(**SERVO).settle_fraction) == (0.002, 0.2)
     assert TrackingConfig(settle_fraction=0.2).settle_fraction == 0.2
     assert ComanSimulation(short(0.1, tracking=SERVO)).model.opt.timestep == 0.002  # the MJCF's
     assert ComanSimulation(short(0.1, tracking={"physics_timestep": 0.002})).model.opt.timestep == 0.002
@@ -375,3 +376,24 @@ def test_physics_timestep_option():
     assert sim.data.time == pytest.approx(sim.time, abs=1e-9)  # MuJoCo's own clock, in 5 ms steps
     with pytest.raises(ConfigError, match="multiple of the integration step 0.004"):
         ComanSimulation(short(1.0, tracking={"physics_timestep": 0.004}))  # 10 ms periods: 2.5 steps
+
+
+def test_a_scenario_file_without_replan_period_replans_at_20_hz(tmp_path):
+    """A new scenario file that leaves out ``replan_period`` gets the envs' 0.05 s: the robot
+    stepping in place recovers a 60 N, 0.1 s push to the left at 3.05 s (at 0.1 s it falls)."""
+    path = tmp_path / "push_left.yaml"
+    path.write_text("nmpc: finite_feet\nplant: coman\nduration: 5.0\n"
+                    "gait: {step_duration: 0.8, step_length: 0.0, step_width: 0.145}\n"
+                    "pushes: [{time: 3.05, duration: 0.1, force: [0.0, 60.0, 0.0]}]\n")
+    scenario = load_scenario(path)
+    assert scenario.replan_period == 0.05
+    assert not run_coman(scenario).summary["fell"]
+
+
+def test_a_mistyped_tracking_key_in_a_file_names_the_file_the_path_and_the_allowed_names(tmp_path):
+    path = tmp_path / "typo.yaml"
+    path.write_text("nmpc: finite_feet\nplant: coman\nduration: 1.0\ntracking: {wbc: {w_coop: 3.0}}\n")
+    with pytest.raises(ConfigError) as e:
+        load_scenario(path)
+    message = str(e.value)
+    assert str(path) in message and "tracking.wbc.w_coop" in message and "w_cop" in message.split("allowed:")[1]

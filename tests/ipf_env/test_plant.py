@@ -8,7 +8,8 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from ipf_env.ipf.plant import IPFPlant, PlantConfig
+from ipf_env.core.plant_config import PlantConfig
+from ipf_env.ipf.plant import IPFPlant
 from nmpc.config import ModelConfig
 
 MODEL = ModelConfig()

@@ -3,12 +3,14 @@
 from __future__ import annotations
 
 import ast
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
 
-from ipf_env.scenarios.config import parse_scenario
-from ipf_env.scenarios.protocol import Simulation
+from ipf_env.core.protocol import Simulation
+from ipf_env.core.scenario import parse_scenario
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -58,3 +60,44 @@ def test_layers_import_only_what_they_may():
     for own, other in (("ipf", "ipf_env.coman"), ("coman", "ipf_env.ipf")):
         for p in modules(f"ipf_env/{own}"):
             assert not {m for m in imports(p) if m.startswith(other)}, p
+
+
+#: ipf_env's floors, bottom up: a module may import its own floor and those below, never above.
+FLOORS = (
+    ("ipf_env.core",),                                   # the scenario format and its options, pushes, clock, results
+    ("ipf_env.ipf", "ipf_env.coman"),                     # the plants
+    ("ipf_env.scenarios", "ipf_env.envs"),                # the front ends: runner, CLI, plots; the Gymnasium envs
+)
+
+
+def floor_of(module: str) -> int | None:
+    for i, prefixes in enumerate(FLOORS):
+        if any(module == p or module.startswith(p + ".") for p in prefixes):
+            return i
+    return None
+
+
+def test_ipf_env_layers_run_one_way():
+    """The base imports no plant and no front end; a plant imports no front end; every import
+    (TYPE_CHECKING ones too) goes down or stays on its floor."""
+    for p in modules("ipf_env"):
+        module = ".".join(p.relative_to(ROOT).with_suffix("").parts)
+        own = floor_of(module)
+        if own is None:
+            continue
+        for m in imports(p):
+            other = floor_of(m)
+            assert other is None or other <= own, f"{module} (floor {own}) imports {m} (floor {other})"
+    for p in modules("ipf_env/core"):
+        bad = {m for m in imports(p) if m.split(".")[0] in {"mujoco", "numba", "gymnasium"}}
+        assert not bad, (p, bad)
+
+
+def test_configs_import_without_mujoco_or_numba():
+    """The option models (scenario, plant, tracking, env kwargs) load without MuJoCo or Numba."""
+    code = ("import sys\n"
+            "import ipf_env.core.scenario, ipf_env.core.plant_config, ipf_env.core.tracking_config, ipf_env.envs.config\n"
+            "import nmpc.config\n"
+            "heavy = sorted(m for m in ('mujoco', 'numba', 'torch') if m in sys.modules)\n"
+            "assert not heavy, heavy\n")
+    subprocess.run([sys.executable, "-c", code], check=True, cwd=ROOT)

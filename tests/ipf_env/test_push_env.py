@@ -8,8 +8,8 @@ import gymnasium as gym
 import numpy as np
 import pytest
 
+from ipf_env.core.pushes import Push
 from ipf_env.envs.push_recovery import PushEnvConfig
-from ipf_env.scenarios.pushes import Push
 from nmpc.exceptions import ConfigError
 
 FAST_IDS = ["ipf_env/IPFPush-v0", "ipf_env/IPFPushPointFeet-v0", "ipf_env/ComanPush-v0"]
@@ -201,12 +201,41 @@ def test_vector_envs():
     ({"plant": "ipf_ideal", "_id": "ipf_env/ComanPush-v0"}, "plant"),
     ({"pushes": [{"time": 1.0, "force": [1.0, 0.0, 0.0]}]}, "pushes.0.duration"),
     ({"replan_speed": 3}, "replan_speed"),
+    ({"tracking": {"lift": 0.03}}, "tracking"),
 ])
 def test_bad_kwargs_name_the_field(kwargs, fragment):
     """Every kwarg is validated; the error names it."""
     env_id = kwargs.pop("_id", "ipf_env/IPFPush-v0")
     with pytest.raises(ConfigError, match=fragment):
         gym.make(env_id, **kwargs)
+
+
+@pytest.mark.parametrize("tracking,path,allowed", [
+    ({"settle_fractoin": 0.1}, "tracking.settle_fractoin", "settle_fraction"),
+    ({"wbc": {"w_coop": 3.0}}, "tracking.wbc.w_coop", "w_cop"),
+    ({"settle_fraction": 0.7}, "tracking.settle_fraction", None),
+])
+def test_a_bad_nested_option_fails_at_make_naming_its_path(tracking, path, allowed):
+    """A mistyped or out-of-range nested option fails when the env's kwargs are parsed (before any
+    simulation is built), naming the kwarg path and, for an unknown key, the names allowed there."""
+    with pytest.raises(ConfigError) as e:
+        gym.make("ipf_env/ComanPush-v0", tracking=tracking)
+    message = str(e.value)
+    assert "environment kwargs" in message and path in message and "push_env" not in message
+    if allowed:
+        assert allowed in message.split("allowed:")[1]
+
+
+def test_point_feet_robot_settings_are_the_shipped_scenario_s():
+    """One source: the point-foot robot env takes the shipped passage scenario's NMPC overrides and
+    tracking options; a user's tracking option goes on top of them, nested ones included."""
+    from ipf_env.core.scenario import load_scenario
+
+    shipped = load_scenario("coman_passage_point_feet")
+    sc = PushEnvConfig(plant="coman", feet="point").scenario()
+    assert sc.nmpc_overrides == shipped.nmpc_overrides and sc.tracking == shipped.tracking
+    mine = PushEnvConfig(plant="coman", feet="point", tracking={"wbc": {"w_cop": 3.0}}).scenario().tracking
+    assert mine.wbc.w_cop == 3.0 and mine.wbc.period == shipped.tracking.wbc.period == 0.004
 
 
 @pytest.mark.slow

@@ -7,9 +7,9 @@ import json
 import numpy as np
 import pytest
 
+from ipf_env.core.scenario import load_scenario, parse_scenario
 from ipf_env.ipf.simulation import run_ipf
 from ipf_env.scenarios.cli import main as scenarios_main
-from ipf_env.scenarios.config import load_scenario, parse_scenario
 from nmpc.exceptions import ConfigError
 
 

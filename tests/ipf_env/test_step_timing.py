@@ -9,8 +9,8 @@ import gymnasium as gym
 import numpy as np
 import pytest
 
+from ipf_env.core.scenario import parse_scenario
 from ipf_env.ipf.simulation import IPFSimulation
-from ipf_env.scenarios.config import parse_scenario
 
 
 def stepping(nmpc, duration=6.0, pushes=(), plant="ipf"):

@@ -7,9 +7,9 @@ import gymnasium as gym
 import numpy as np
 import pytest
 
+from ipf_env.core.scenario import parse_scenario
 from ipf_env.ipf.plant import swing_reach
 from ipf_env.ipf.simulation import IPFSimulation
-from ipf_env.scenarios.config import parse_scenario
 from nmpc.exceptions import ConfigError
 
 

@@ -238,7 +238,7 @@ def test_controllers_carry_the_env_kwargs_they_were_trained_with(tmp_path):
 
 
 def test_every_shipped_training_config_is_valid():
-    """Each tuning/configs/*.yaml parses, and an init_policy it names is shipped or is the output
+    """Each configs/tuning/*.yaml parses, and an init_policy it names is shipped or is the output
     of another shipped config (runs/tuning/<name>/policy.zip)."""
     from tuning.config import CONFIG_DIR, load_train_config
 

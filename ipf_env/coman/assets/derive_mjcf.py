@@ -47,9 +47,11 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
+from ipf_env.core.tracking_config import SERVO_PHYSICS_TIMESTEP
+
 # ----------------------------------------------------------------------------- constants
 
-TIMESTEP = 0.002
+TIMESTEP = SERVO_PHYSICS_TIMESTEP  # the servos' physics step; the whole-body QP sets its own
 ARMATURE = 0.01  # kg m^2 on every hinge: motor reflected inertia unknown (simplification)
 FOOT_FRICTION = 1.0
 POINT_FOOT_RADIUS = 0.015

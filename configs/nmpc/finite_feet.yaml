@@ -1,8 +1,7 @@
-# Table II (finite_feet.yaml) plus step-timing adaptation: the only difference is the timing block at the end.
 # NMPC for the IPF / COMAN with finite-sized feet: Table II, left column.
 # Units: SI (m, s, kg, rad, N m). Limits from the authors' COMAN implementation
 # (../shared/reference/nmpc_parameters.md).
-name: finite_feet_timing
+name: finite_feet
 model:
   mass: 31.46          # kg, COMAN URDF (paper: 31 kg)
   gravity: 9.81        # m/s^2
@@ -48,7 +47,7 @@ limits:
   landing_speed_x: [-2.0, 3.0] # m/s, change of the planned landing point
   landing_speed_y: [-2.0, 2.0] # m/s
   vertical_acc_margin: 1.0     # m/s^2, cdd_z >= -g + margin (positive leg force)
-strategies:            # all four balance strategies (ablations: nmpc/configs/ablation_*.yaml)
+strategies:            # all four balance strategies (ablations: configs/nmpc/ablation_*.yaml)
   hip: true
   stepping: true
   height: true
@@ -58,9 +57,3 @@ sqp:
   termination: min     # the paper's rule: min over blocks of max |dX|
   backend: daqp        # any installed qpsolvers backend
   scale: true
-timing:                # step-timing adaptation (the paper's second future work; docs/nmpc.md)
-  adaptive: true
-  min_duration: 0.2    # s, shortest step (the point-feet gait's T; 0.3 s: 1.39x instead of 1.59x on IPFPush-v0)
-  max_duration: 1.0    # s, longest step (its end stays inside the 1 s horizon)
-  candidates: 8        # other remaining durations tried when the plan needs CoP slack (4: 1.39x)
-  trigger_slack: 0.001 # m

@@ -47,7 +47,7 @@ limits:
   landing_speed_x: [-2.0, 3.0] # m/s, change of the planned landing point
   landing_speed_y: [-2.0, 2.0] # m/s
   vertical_acc_margin: 1.0     # m/s^2, cdd_z >= -g + margin (positive leg force)
-strategies:            # all four balance strategies (ablations: nmpc/configs/ablation_*.yaml)
+strategies:            # all four balance strategies (ablations: configs/nmpc/ablation_*.yaml)
   hip: true
   stepping: true
   height: true

@@ -13,9 +13,9 @@ from typing import Protocol, runtime_checkable
 
 import numpy as np
 
-from ipf_env.scenarios.pushes import Push
-from ipf_env.scenarios.results import SimulationResult
-from ipf_env.scenarios.step_clock import StepClock
+from ipf_env.core.pushes import Push
+from ipf_env.core.results import SimulationResult
+from ipf_env.core.step_clock import StepClock
 from nmpc import NMPC, IPFState, Plan
 from nmpc.exceptions import ConfigError
 from nmpc.gait import GaitConfig

@@ -8,23 +8,28 @@ from pathlib import Path
 from typing import Any, Literal
 
 import yaml
-from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
+from pydantic import BaseModel, ConfigDict, Field, ValidationInfo, field_validator, model_validator
 
-from ipf_env.ipf.plant import PlantConfig
-from ipf_env.scenarios.pushes import Push
+from ipf_env.core.plant_config import PlantConfig
+from ipf_env.core.pushes import Push
+from ipf_env.core.tracking_config import TrackingConfig
 from nmpc.config import CONFIG_DIR as NMPC_CONFIG_DIR
 from nmpc.config import NMPCConfig, load_nmpc_config, parse_nmpc_config, resolve_config_path, validate
 from nmpc.gait import GaitConfig
 
 PlantName = Literal["ipf", "ipf_ideal", "coman"]
 
+#: Time between two NMPC solves, s, where a scenario or an env does not say: 20 Hz (the physical
+#: plants need it; the Fig. 4 files set their 0.1 s explicitly).
+DEFAULT_REPLAN_PERIOD = 0.05
+
 #: Real sole of COMAN about the ankle (URDF box 0.2 x 0.1 m, centred 0.03 m ahead), m: the
 #: finite foot of every plant (the IPF plant's CoP clamp, the plots).
 COMAN_SOLE_X = (-0.07, 0.13)
 COMAN_SOLE_Y = (-0.05, 0.05)
 
-#: Folder of the shipped scenario files (package data ``ipf_env/configs/scenarios``).
-SCENARIO_DIR = Path(str(files("ipf_env") / "configs" / "scenarios"))
+#: Folder of the shipped scenario files (``configs/scenarios`` of the checkout, package data ``ipf_env.configs`` when installed).
+SCENARIO_DIR = Path(str(files("ipf_env.configs")))
 
 
 class Passage(BaseModel):
@@ -50,17 +55,18 @@ class Scenario(BaseModel):
     model_config = ConfigDict(frozen=True, extra="forbid")
 
     name: str = Field("scenario", description="name used in outputs")
-    nmpc: str = Field(description="shipped NMPC config name (nmpc/configs/<name>.yaml) or a path")
-    nmpc_overrides: dict[str, Any] = Field(default_factory=dict, description="nested changes to the NMPC config")
+    nmpc: str = Field(description="shipped NMPC config name (configs/nmpc/<name>.yaml) or a path")
+    nmpc_overrides: dict[str, Any] = Field(
+        default_factory=dict, description="nested changes to the NMPC config (validated with it when the scenario is parsed)")
     plant: PlantName = Field("ipf", description="ipf | ipf_ideal | coman")
     duration: float = Field(gt=0.0, le=600.0, description="simulated time, s")
     gait: GaitConfig = GaitConfig()
     pushes: tuple[Push, ...] = ()
     passages: tuple[Passage, ...] = ()
-    replan_period: float = Field(0.1, gt=0.0, le=1.0, description="time between NMPC solves, s")
+    replan_period: float = Field(DEFAULT_REPLAN_PERIOD, gt=0.0, le=1.0, description="time between NMPC solves, s")
     plant_options: PlantConfig = PlantConfig()
     start_x: float = Field(0.0, description="initial support position along x, m")
-    tracking: dict[str, Any] = Field(default_factory=dict, description="COMAN whole-body tracking options (TrackingConfig)")
+    tracking: TrackingConfig = Field(default_factory=TrackingConfig, description="COMAN tracking options (TrackingConfig)")
     scene: str | None = Field(None, description="COMAN scene: flat | point_feet | stairs | passage | an MJCF path (default: from feet and terrain)")
 
     @field_validator("nmpc")
@@ -69,31 +75,40 @@ class Scenario(BaseModel):
         resolve_config_path(v, NMPC_CONFIG_DIR, "nmpc")
         return v
 
+    @field_validator("nmpc_overrides")
+    @classmethod
+    def _overrides_valid(cls, v: dict[str, Any], info: ValidationInfo) -> dict[str, Any]:
+        if v and "nmpc" in info.data:
+            merged_nmpc_config(info.data["nmpc"], v)
+        return v
+
     def gait_with_passages(self) -> GaitConfig:
         if not self.passages:
             return self.gait
         offsets = tuple((p.start_x, p.end_x, p.com_height_offset) for p in self.passages)
         return self.gait.model_copy(update={"com_height_offsets": offsets})
 
-    def tracking_config(self):
-        """The COMAN tracking options, validated (errors name the field)."""
-        from ipf_env.coman.tracking import TrackingConfig
-
-        return validate(TrackingConfig, self.tracking, f"scenario {self.name!r} tracking")
+    def tracking_config(self) -> TrackingConfig:
+        """The COMAN tracking options (validated with the scenario)."""
+        return self.tracking
 
     def nmpc_config(self) -> NMPCConfig:
-        base = load_nmpc_config(self.nmpc)
-        if not self.nmpc_overrides:
-            return base
-        data = _deep_merge(base.model_dump(), self.nmpc_overrides)
-        return parse_nmpc_config(data, f"{self.nmpc} with nmpc_overrides")
+        return merged_nmpc_config(self.nmpc, self.nmpc_overrides)
 
 
-def _deep_merge(base: dict, changes: dict) -> dict:
+def merged_nmpc_config(nmpc: str, overrides: dict[str, Any]) -> NMPCConfig:
+    """The NMPC config ``nmpc`` with the nested ``overrides`` applied, validated."""
+    base = load_nmpc_config(nmpc)
+    if not overrides:
+        return base
+    return parse_nmpc_config(deep_merge(base.model_dump(), overrides), f"{nmpc} with nmpc_overrides")
+
+
+def deep_merge(base: dict, changes: dict) -> dict:
     out = copy.deepcopy(base)
     for key, value in changes.items():
         if isinstance(value, dict) and isinstance(out.get(key), dict):
-            out[key] = _deep_merge(out[key], value)
+            out[key] = deep_merge(out[key], value)
         else:
             out[key] = value
     return out
@@ -104,7 +119,7 @@ def parse_scenario(data: dict, source: str = "<dict>") -> Scenario:
 
 
 def load_scenario(name_or_path: str | Path) -> Scenario:
-    """Load a shipped scenario by name (``ipf_env/configs/scenarios/<name>.yaml``) or a YAML path."""
+    """Load a shipped scenario by name (``configs/scenarios/<name>.yaml``) or a YAML path."""
     path = resolve_config_path(name_or_path, SCENARIO_DIR, "scenario")
     with open(path) as f:
         data = yaml.safe_load(f)

@@ -1,4 +1,5 @@
-"""Result of a scenario run and its files: summary.json, trajectory.npz, plot.png."""
+"""Result of a scenario run and its files: summary.json and trajectory.npz (the plot, plot.png, is
+drawn by the front end, :mod:`ipf_env.scenarios.plotting`)."""
 
 from __future__ import annotations
 
@@ -48,16 +49,13 @@ class SimulationResult:
     steps: list[dict[str, Any]]
     summary: dict[str, Any]
 
-    def save(self, out: str | Path, plot: bool = True) -> Path:
+    def save(self, out: str | Path) -> Path:
+        """Write ``out/summary.json`` and ``out/trajectory.npz``; returns ``out``."""
         out = Path(out)
         out.mkdir(parents=True, exist_ok=True)
         with open(out / "summary.json", "w") as f:
             json.dump(self.summary, f, indent=2)
         np.savez_compressed(out / "trajectory.npz", **self.trajectory, **self.plans)
-        if plot:
-            from ipf_env.scenarios.plotting import plot_result
-
-            plot_result(self, out / "plot.png")
         return out
 
 

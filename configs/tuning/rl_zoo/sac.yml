@@ -1,5 +1,5 @@
 # RL Baselines3 Zoo hyperparameters (SAC) for the registered environments: the values of
-# tuning/configs/sac.yaml in the zoo's format. Use:
+# configs/tuning/sac.yaml in the zoo's format. Use:
 #   python -m rl_zoo3.train --algo sac --env ipf_env/IPFPush-v0 --gym-packages ipf_env -conf PATH/sac.yml
 ipf_env/IPFPush-v0:
   n_envs: 2

@@ -6,9 +6,9 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from ipf_env.scenarios.config import Scenario
-from ipf_env.scenarios.pushes import Push
-from ipf_env.scenarios.results import solve_time_stats
+from ipf_env.core.pushes import Push
+from ipf_env.core.results import solve_time_stats
+from ipf_env.core.scenario import Scenario
 from nmpc import NMPC
 
 #: A realised end-of-step DCM offset further than this outside its bounds is a violation, m.

@@ -1,8 +1,8 @@
-# Table II point feet (point_feet.yaml) plus step-timing adaptation: the only difference is the timing block at the end.
-# NMPC for the IPF / COMAN with point feet: Table II, right column (point feet).
+# Table II (finite_feet.yaml) plus step-timing adaptation: the only difference is the timing block at the end.
+# NMPC for the IPF / COMAN with finite-sized feet: Table II, left column.
 # Units: SI (m, s, kg, rad, N m). Limits from the authors' COMAN implementation
 # (../shared/reference/nmpc_parameters.md).
-name: point_feet_timing
+name: finite_feet_timing
 model:
   mass: 31.46          # kg, COMAN URDF (paper: 31 kg)
   gravity: 9.81        # m/s^2
@@ -12,28 +12,28 @@ model:
 horizon:
   dt: 0.1              # s, Delta t
   n_samples: 10        # N_h
-weights:               # Table II, point feet
-  alpha_cx: 1.0e7
-  alpha_cy: 5.0e5
-  alpha_cz: 1.0e9
-  alpha_theta_r: 5.0e8
-  alpha_theta_p: 5.0e8
-  beta_cx: 10.0
-  beta_cy: 10.0
-  beta_cz: 10.0
-  beta_theta_r: 10.0
-  beta_theta_p: 10.0
-  gamma_cx: 100.0
-  gamma_cy: 100.0
-  gamma_cz: 100.0
-  gamma_theta_r: 100.0
-  gamma_theta_p: 100.0
-  delta_dx: 5.0e8
-  delta_dy: 1.0e9
-  lambda_xi: 1.0e7
+weights:               # Table II, finite feet
+  alpha_cx: 1.0e4
+  alpha_cy: 5.0e3
+  alpha_cz: 2.0e7
+  alpha_theta_r: 8.0e3
+  alpha_theta_p: 2.0e4
+  beta_cx: 100.0
+  beta_cy: 100.0
+  beta_cz: 100.0
+  beta_theta_r: 100.0
+  beta_theta_p: 100.0
+  gamma_cx: 10.0
+  gamma_cy: 10.0
+  gamma_cz: 50.0
+  gamma_theta_r: 10.0
+  gamma_theta_p: 10.0
+  delta_dx: 5.0e7
+  delta_dy: 1.0e7
+  lambda_xi: 5.0e8
 cop:
-  x: [0.0, 0.0]        # m, point contact
-  y: [0.0, 0.0]        # m
+  x: [-0.03, 0.07]     # m about the ankle (sole spans [-0.07, 0.13])
+  y: [-0.05, 0.05]     # m
   soft: true           # eq. 9 with the 4 slacks
   max_slack: 1.0       # m, numerical safeguard
 limits:
@@ -48,7 +48,7 @@ limits:
   landing_speed_x: [-2.0, 3.0] # m/s, change of the planned landing point
   landing_speed_y: [-2.0, 2.0] # m/s
   vertical_acc_margin: 1.0     # m/s^2, cdd_z >= -g + margin (positive leg force)
-strategies:            # all four balance strategies (ablations: nmpc/configs/ablation_*.yaml)
+strategies:            # all four balance strategies (ablations: configs/nmpc/ablation_*.yaml)
   hip: true
   stepping: true
   height: true

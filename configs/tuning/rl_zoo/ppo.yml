@@ -1,5 +1,5 @@
 # RL Baselines3 Zoo hyperparameters (PPO) for the registered environments: the values of
-# tuning/configs/ppo.yaml and ppo_point_feet.yaml (the shipped schedulers' training), in the
+# configs/tuning/ppo.yaml and ppo_point_feet.yaml (the shipped schedulers' training), in the
 # zoo's format. Use:
 #   python -m rl_zoo3.train --algo ppo --env ipf_env/IPFPush-v0 --gym-packages ipf_env \
 #       -conf "$(python -c 'import tuning, pathlib; print(pathlib.Path(tuning.__file__).parent / "configs/rl_zoo/ppo.yml")')"
@@ -33,7 +33,7 @@ ipf_env/IPFPushPointFeet-v0:
   ent_coef: 0.0
   policy_kwargs: "dict(net_arch=[64, 64], log_std_init=-1.5)"
 
-ipf_env/ComanPush-v0:  # tuning/configs/ppo_coman.yaml
+ipf_env/ComanPush-v0:  # configs/tuning/ppo_coman.yaml
   n_envs: 2
   n_timesteps: !!float 2e5
   policy: 'MlpPolicy'
