@@ -53,7 +53,7 @@ def recovers(plant: str, nmpc: str, force: float, onset: float, tracking: dict |
     shift = SETUP_SHIFT
     coman = plant == "coman"
     if coman and tracking:
-        sc = sc.model_copy(update={"tracking": {**sc.tracking, **tracking}})
+        sc = sc.updated(tracking={**sc.tracking_options(), **tracking})
     own = sc.tracking_config().weight_shift_duration if coman else 0.0
     t0 = onset - shift + own
     sc = sc.model_copy(update={"nmpc": nmpc, "plant": plant,

@@ -56,7 +56,7 @@ class _TimedMujoco:
 
 def _scenario(name: str, tracker: str):
     sc = load_scenario(name)
-    return sc.model_copy(update={"tracking": {**sc.tracking, "controller": tracker}})
+    return sc.updated(tracking={**sc.tracking_options(), "controller": tracker})
 
 
 def plain_run(name: str, tracker: str) -> dict:

@@ -6,9 +6,8 @@ import os
 if "MUJOCO_GL" not in os.environ and not os.environ.get("DISPLAY"):
     os.environ["MUJOCO_GL"] = "egl"
 # OpenBLAS's idle threads sleep at once instead of spinning for about 0.1 s (set before anything
-# imports NumPy): spinning threads take the cores from the processes beside them (a 2-worker sweep
-# ran 1.8x slower, docs/speed.md). The number of BLAS threads is left as it is: results depend
-# on it at the rounding level, and every documented number was made with this machine's default.
+# imports NumPy): spinning threads take the cores from the processes beside them (docs/speed.md).
+# The number of BLAS threads is left as it is: results depend on it at the rounding level.
 os.environ.setdefault("OPENBLAS_THREAD_TIMEOUT", "4")
 
 from gymnasium.envs.registration import register, registry  # noqa: E402

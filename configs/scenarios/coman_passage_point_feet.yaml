@@ -11,7 +11,8 @@
 # here one solve per 4 ms (wbc.period; the default 10 ms drifts 1.2 m sideways over the 14 s, 6 ms falls),
 # on the model's 2 ms physics step (physics_timestep; at the QP's default 5 ms, with a solve every step, it
 # drifts 1.2 m sideways) and with the swing foot settling over its target for 20 % of the swing (the
-# settings this file was tuned with; the QP's default is 10 % since 0.7.0).
+# settings this file was tuned with; the QP's default is 10 %). ComanPush-v0 with feet="point" takes
+# its NMPC overrides and tracking options from this file.
 nmpc: point_feet
 nmpc_overrides: {cop: {soft: false}, limits: {dcm_margin_y: 0.02}}
 plant: coman

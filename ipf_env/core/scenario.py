@@ -88,6 +88,15 @@ class Scenario(BaseModel):
         offsets = tuple((p.start_x, p.end_x, p.com_height_offset) for p in self.passages)
         return self.gait.model_copy(update={"com_height_offsets": offsets})
 
+    def updated(self, **changes: Any) -> Scenario:
+        """A copy with ``changes``, validated as a file is (nested options may be dicts; unlike
+        ``model_copy``, which validates nothing)."""
+        return parse_scenario({**self.model_dump(exclude_unset=True), **changes}, f"{self.name!r} updated")
+
+    def tracking_options(self) -> dict[str, Any]:
+        """The tracking options this scenario sets (without the defaults resolved from them)."""
+        return self.tracking.model_dump(exclude_unset=True)
+
     def tracking_config(self) -> TrackingConfig:
         """The COMAN tracking options (validated with the scenario)."""
         return self.tracking

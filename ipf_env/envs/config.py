@@ -33,7 +33,8 @@ class PushEnvConfig(BaseModel):
 
     feet: Literal["finite", "point"] = Field("finite", description="finite (box) or point feet")
     nmpc: str | None = Field(None, description="NMPC config name/path; default finite_feet / point_feet by feet")
-    plant: str = Field("ipf", description="ipf | ipf_ideal (IPFPush) or coman (ComanPush)")
+    plant: Literal["ipf", "ipf_ideal", "coman"] = Field(
+        "ipf", description="ipf or ipf_ideal (IPFPush envs), coman (ComanPush envs, set by the id)")
     walking: bool = Field(False, description="walk forward with step_length instead of stepping in place")
     step_length: float = Field(0.15, ge=-0.3, le=0.3, description="step length when walking, m")
     step_duration: float | None = Field(
@@ -54,19 +55,18 @@ class PushEnvConfig(BaseModel):
         (1.5, 3.5), description="push onset range (simulation clock; COMAN's QP and the IPF plants start stepping at 0), s")
     push_duration_range: tuple[float, float] = Field((0.1, 0.1), description="push duration range, s")
     pushes: tuple[Push, ...] | None = Field(None, description="fixed pushes; replaces the random draw")
-    alive_bonus: float = Field(1.0, ge=0.0)
-    velocity_weight: float = Field(0.5, ge=0.0)
-    upright_weight: float = Field(1.0, ge=0.0)
-    action_weight: float = Field(0.05, ge=0.0)
-    fall_penalty: float = Field(50.0, ge=0.0)
+    alive_bonus: float = Field(1.0, ge=0.0, description="reward per step standing")
+    velocity_weight: float = Field(0.5, ge=0.0, description="reward -this x |v_xy - v_ref|^2, (m/s)^-2")
+    upright_weight: float = Field(1.0, ge=0.0, description="reward -this x (roll^2 + pitch^2), rad^-2")
+    action_weight: float = Field(0.05, ge=0.0, description="reward -this x mean(a^2)")
+    fall_penalty: float = Field(50.0, ge=0.0, description="reward -this on the step the robot falls")
     tracking: TrackingConfig = Field(
         default_factory=TrackingConfig, description="ComanPush: the robot's tracking options (TrackingConfig), e.g. "
                                                     "{'controller': 'servo'}; default the whole-body QP")
     plant_options: PlantConfig = Field(
-        PlantConfig(), description="IPFPush: options of the reduced plant (ipf_env.ipf.plant.PlantConfig), "
-                                          "e.g. {'swing_speed': 1.5}")
-    render_width: int = Field(480, ge=64, le=2048)
-    render_height: int = Field(360, ge=64, le=2048)
+        PlantConfig(), description="IPFPush: options of the reduced plant (PlantConfig), e.g. {'swing_speed': 1.5}")
+    render_width: int = Field(480, ge=64, le=2048, description="rgb_array frame width, px")
+    render_height: int = Field(360, ge=64, le=2048, description="rgb_array frame height, px")
 
     @field_validator("push_force_range", "push_direction_range", "push_onset_range", "push_duration_range")
     @classmethod

@@ -85,7 +85,7 @@ def test_point_feet_torso_feedback_holds_the_flywheel():
     for k in (0.0, 1.0):
         servo = {"controller": "servo", "weight_shift_duration": 0.0, "lift": 0.04, "torso_feedback": k}
         gait = sc.gait.model_copy(update={"step_duration": 0.4})
-        r = run_coman(sc.model_copy(update={"duration": 1.0, "tracking": servo, "gait": gait,
+        r = run_coman(sc.updated(**{"duration": 1.0, "tracking": servo, "gait": gait,
                                             "nmpc_overrides": {"cop": {"soft": False}}}))
         assert not r.summary["fell"]
         tilt[k] = float(np.degrees(np.abs(r.trajectory["angles"]).max()))
@@ -95,8 +95,8 @@ def test_point_feet_torso_feedback_holds_the_flywheel():
 def _point_feet_stepping(duration, **tracking):
     sc = load_scenario("coman_passage_point_feet")
     gait = sc.gait.model_copy(update={"step_duration": 0.3, "step_length": 0.0, "terrain": ()})
-    return sc.model_copy(update={"duration": duration, "scene": "point_feet", "passages": (), "gait": gait,
-                                 "tracking": {**sc.tracking, **tracking}})
+    return sc.updated(duration=duration, scene="point_feet", passages=(), gait=gait,
+                      tracking={**sc.tracking_options(), **tracking})
 
 
 @pytest.mark.parametrize("feet", ["point", "finite"])
@@ -256,7 +256,7 @@ def test_wbc_finite_feet_steps_with_the_cop_on_the_sole_where_planned():
     """The whole-body QP on the box feet (4 corner forces per foot): stepping in place does not fall,
     and in single support the CoP that MuJoCo's contact forces realise (an independent computation)
     is on the sole and within a few cm of the plan's."""
-    sc = short(4.0).model_copy(update={"tracking": {"controller": "wbc", "weight_shift_duration": 0.0,
+    sc = short(4.0).updated(**{"tracking": {"controller": "wbc", "weight_shift_duration": 0.0,
                                                     "start_moving": True}})
     sim = ComanSimulation(sc, record=False)
     assert not sim.wbc.point_feet

@@ -114,7 +114,7 @@ def test_the_robot_plans_its_landing_within_reach_of_its_swing_foot():
     sc = stepping("finite_feet_timing", 3.5, [push], plant="coman")
     excess = {}
     for v in (0.8, None):
-        sim = ComanSimulation(sc.model_copy(update={"tracking": {"swing_speed": v}}), record=False)
+        sim = ComanSimulation(sc.updated(tracking={"swing_speed": v}), record=False)
         assert sim.controller.config.timing.swing_speed == v
         worst, seen = -1.0, 0
         while sim.time < 3.5 - 1e-9 and not sim.fell:
