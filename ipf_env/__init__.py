@@ -16,7 +16,7 @@ from ipf_env.core.pushes import Push  # noqa: E402
 from ipf_env.core.scenario import Scenario, load_scenario  # noqa: E402
 
 __all__ = ["Push", "Scenario", "load_scenario", "ENV_IDS"]
-__version__ = "0.7.0"
+__version__ = "0.8.0"
 
 #: Registered environment ids (episodes of 6 s at the default 20 Hz replanning).
 ENV_IDS = {

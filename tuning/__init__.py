@@ -8,4 +8,4 @@ os.environ.setdefault("OPENBLAS_THREAD_TIMEOUT", "4")
 from .controllers import ConstantController, PolicyController, load_controller  # noqa: E402
 
 __all__ = ["ConstantController", "PolicyController", "load_controller"]
-__version__ = "0.7.0"
+__version__ = "0.8.0"
