@@ -34,10 +34,12 @@ def test_every_option_is_in_a_table_with_its_default(model: type[BaseModel], pag
     for name, field in model.model_fields.items():
         assert name in rows, f"{model.__name__}.{name} is not in a table of docs/{page}"
         default = field.get_default(call_default_factory=True)
-        if isinstance(default, (bool, int, float)) and not isinstance(default, BaseModel):
-            shown = " ".join(rows[name][1:3])
-            assert re.search(rf"(?<![\d.]){re.escape(repr(default))}(?![\d])", shown) or (
-                repr(default) in " ".join(rows[name])), f"{name}: default {default!r} not in its row {rows[name]}"
+        row = " ".join(rows[name][1:])
+        if isinstance(default, bool):
+            assert str(default) in row, f"{name}: default {default!r} not in its row {rows[name]}"
+        elif isinstance(default, (int, float)):
+            numbers = {float(x) for x in re.findall(r"-?\d+(?:\.\d+)?(?:e-?\d+)?", row)}
+            assert float(default) in numbers, f"{name}: default {default!r} not in its row {rows[name]}"
 
 
 def test_pages_are_reference_sized():
