@@ -24,6 +24,8 @@ ENV_IDS = {
     # point feet need larger weight changes (the shipped schedulers use 10^[-2, 2])
     "ipf_env/IPFPushPointFeet-v0": ("ipf_env.envs.push_recovery:IPFPushEnv", {"feet": "point", "log_range": 2.0}),
     "ipf_env/ComanPush-v0": ("ipf_env.envs.push_recovery:ComanPushEnv", {}),
+    # steps that land: the swing re-planned, touchdown by contact, the support where the foot is
+    "ipf_env/ComanPush-v1": ("ipf_env.envs.push_recovery:ComanPushEnvV1", {}),
 }
 for _id, (_entry, _kwargs) in ENV_IDS.items():
     if _id not in registry:

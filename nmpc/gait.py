@@ -165,6 +165,8 @@ class GaitState:
             the remaining time. None: it can land anywhere in the step range (the IPF plants).
         next_duration: duration of the step after the current one, s (adaptive timing with
             ``timing.next_durations``); None: T, as every later step.
+        landing: the first landing point (x, y), m, fixed: the plant's swing foot is committed to
+            it (late in its swing); None: the NMPC chooses it.
     """
 
     step_index: int
@@ -176,6 +178,7 @@ class GaitState:
     elapsed: float = 0.0
     swing_foot: np.ndarray | None = None
     next_duration: float | None = None
+    landing: np.ndarray | None = None
 
 
 def gait_state(gait: GaitConfig, time_in_gait: float, support: np.ndarray, n_future: int,

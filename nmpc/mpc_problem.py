@@ -404,6 +404,11 @@ def build_problem(config: NMPCConfig, gait: GaitConfig, structure: ProblemStruct
             c = float(gs.swing_foot[axis])
             lo_r, hi_r = _intersect((c - reach, c + reach), ranges[axis])
             lb[k], ub[k] = _intersect((lo_r, hi_r), (lb[k], ub[k]))
+    if config.strategies.stepping and gs.landing is not None:
+        # the swing foot is committed: the first landing point is where it lands
+        for axis in (0, 1):
+            k = lay.foothold(axis).start
+            lb[k] = ub[k] = float(gs.landing[axis])
 
     # ---- CoP constraints --------------------------------------------------------------
     LA, BA, CA, EA, FA = structure.cop_X

@@ -78,9 +78,10 @@ def level_task(J: np.ndarray, dJ_qd: np.ndarray, qd: np.ndarray, rpy: np.ndarray
 
 @jit
 def point_task(J: np.ndarray, dJ_qd: np.ndarray, qd: np.ndarray, pos: np.ndarray, target: np.ndarray,
-               vel_ref: np.ndarray, kp: float, kd: float):
-    """A point's acceleration ``J qdd + Jdot qd`` on a PD towards ``target`` moving at ``vel_ref``."""
-    return J, kp * (target - pos) + kd * (vel_ref - J @ qd) - dJ_qd
+               vel_ref: np.ndarray, kp: float, kd: float, acc_ref: np.ndarray):
+    """A point's acceleration ``J qdd + Jdot qd`` on ``acc_ref`` plus a PD towards ``target`` moving at
+    ``vel_ref``."""
+    return J, acc_ref + kp * (target - pos) + kd * (vel_ref - J @ qd) - dJ_qd
 
 
 @jit
@@ -225,7 +226,7 @@ def assemble(P, q, A, lower, upper, T, t, P0, lower0, upper0, rows_at,
              M, bias, passive, qpos, qd,
              Jf, dJf, origins, geom_xmat, foot_geoms, point_feet, corners,
              rows, rows_dot, n_rows, xmat, bodies, ankle, com, com_vel,
-             ref_pos, ref_vel, ref_acc, swing_target, swing_vel, cop, use_cop, swing_down,
+             ref_pos, ref_vel, ref_acc, swing_target, swing_vel, swing_acc, cop, use_cop, swing_down,
              q_posture, act_qpos, act_dof, posture_weight, q_range, q_limited, tau_lim, prm) -> None:
     """One solve of the whole-body QP (:mod:`ipf_env.coman.wbc`) written into its problem
     ``P, q, A, lower, upper`` (the layout's fixed parts ``P0, lower0, upper0``; ``rows_at``: first
@@ -297,7 +298,7 @@ def assemble(P, q, A, lower, upper, T, t, P0, lower0, upper0, rows_at,
     b[6:9] = level_task(J[6:9], dJqd[6:9], qd, rpy(xmat[bodies[2]]), prm[_KP_LEVEL], prm[_KD_LEVEL])[1]
     w[6:9] = prm[_W_FEET_LEVEL]
     b[9:12] = point_task(J[9:12], dJqd[9:12], qd, ankle, swing_target, swing_vel, prm[_KP_SWING],
-                         prm[_KD_SWING])[1]
+                         prm[_KD_SWING], swing_acc)[1]
     w[9:12] = 0.0 if swing_down else prm[_W_SWING]
     if n_rows == 15:
         b[12:15] = level_task(J[12:15], dJqd[12:15], qd, rpy(xmat[bodies[3]]), prm[_KP_LEVEL], prm[_KD_LEVEL])[1]

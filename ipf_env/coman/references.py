@@ -26,7 +26,16 @@ def joint_targets(sim: ComanSimulation, t: float, dt: float) -> np.ndarray:
     stance = sim.stance_side(sim.step_index)
     swing = OTHER[stance]
     target = plan.footholds[0]
-    if phase > tc.hold_fraction:
+    if sim.contact_landing:
+        if phase > tc.hold_fraction:
+            gen = sim.swing_gen
+            if not sim.lifted:  # lift-off: the swing starts from the measured foot
+                gen.start(sim.time, sim.data.site_xpos[sim.ix.ankle_site[swing]])
+                sim.lifted = True
+            foothold = np.array([target[0], target[1], float(target[2]) + sim.ix.ankle_to_sole])
+            gen.plan(sim.time, (sim.clock.end + sim.shift_ticks) * sim.h, foothold)
+            sim.ankle_target[swing] = gen.sample(sim.time + dt)[0]
+    elif phase > tc.hold_fraction:
         swing_T = (1.0 - tc.hold_fraction) * T
         psi = (phase - tc.hold_fraction) / (1.0 - tc.hold_fraction)
         remaining_xy = max((1.0 - tc.settle_fraction) * swing_T - psi * swing_T + dt, 0.0)

@@ -31,6 +31,7 @@ from ipf_env.coman.estimation import estimated_state
 from ipf_env.coman.model import OTHER, ComanIndex, index_model, scene_path
 from ipf_env.coman.references import joint_targets
 from ipf_env.coman.startup import start_moving, weight_shift
+from ipf_env.coman.swing import SwingGenerator, SwingParameters
 from ipf_env.coman.trackers import Tracker, make_tracker
 from ipf_env.coman.tracking import SwingFoot, WholeBodyTracker, roll_pitch
 from ipf_env.core.protocol import ticks
@@ -47,6 +48,8 @@ from nmpc.exceptions import ConfigError
 FALL_PELVIS_HEIGHT = 0.25  # m
 FALL_TILT = 0.7  # rad
 FALL_DISTANCE = 0.45  # m
+#: landing: contact: the largest tilt (sine) of a box foot that counts as landed flat
+LANDED_TILT = 0.03
 
 
 def default_scene(scenario: Scenario, point_feet: bool) -> str:
@@ -74,6 +77,7 @@ class ComanSimulation:
         self._fall_views = None  # (data, views of its buffers) for _fallen
         self.ix: ComanIndex = index_model(self.model)
         self._side_geoms = {s: frozenset(int(g) for g in self.ix.foot_geoms[s]) for s in ("L", "R")}
+        self._foot_body = {s: int(self.model.site_bodyid[self.ix.sole_site[s]]) for s in ("L", "R")}
         self._foot_geom_set = self._side_geoms["L"] | self._side_geoms["R"]
         self._ceiling = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_GEOM, "ceiling")  # -1: no ceiling
         self._ceiling_geoms = frozenset((self._ceiling,)) if self._ceiling >= 0 else frozenset()
@@ -121,6 +125,14 @@ class ComanSimulation:
         self.recording = record
         shift = self.tracking.weight_shift_duration
         self.shift_ticks = ticks(shift, self.h, "tracking.weight_shift_duration") if shift > 0.0 else 0
+        tc = self.tracking
+        #: tracking.landing = contact: the re-planned swing, touchdown by contact, the support measured
+        self.contact_landing = tc.landing == "contact"
+        self.swing_gen = SwingGenerator(SwingParameters(
+            lift=tc.lift, settle_fraction=tc.settle_fraction, freeze_fraction=tc.freeze_fraction,
+            land_early=tc.land_early, touchdown_velocity=tc.touchdown_velocity, max_depth=tc.max_depth,
+            max_acceleration=tc.swing_max_acceleration))
+        self.lateness_ticks = int(round(tc.max_lateness / self.h))
         self.frame_callback = None
         self.reset()
 
@@ -172,7 +184,9 @@ class ComanSimulation:
         self.tracking_controller.reset()  # torques / servo set points
         self.ankle_target = {s: d.site_xpos[self.ix.ankle_site[s]].copy() for s in ("L", "R")}
         self.step_index = 0
-        self.clock = StepClock(self.step_ticks, self.h, self.controller.config.timing.adaptive, self.gait.step_duration)
+        self.clock = StepClock(self.step_ticks, self.h, self.controller.config.timing.adaptive, self.gait.step_duration,
+                               follows_touchdown=self.contact_landing)
+        self.lifted = False  # landing: contact: the swing foot has left the ground this step
         side = self.stance_side(0)
         self._support = self._foot_support(side)
         self.swing = SwingFoot(pos=self.ankle_target[OTHER[side]][:2].copy())
@@ -264,6 +278,27 @@ class ComanSimulation:
     def in_contact(self, side: str) -> bool:
         return self._touches(self._side_geoms[side])
 
+    def landed(self, side: str) -> bool:
+        """Whether a swing foot has touched down: it stands on an upward surface and, a box foot,
+        lies flat on it (tilt below ``LANDED_TILT``: a foot that lands on its toe or heel rolls flat
+        first, the whole-body QP holding a contact foot still as it is)."""
+        if not self.stands_on(side):
+            return False
+        if self.wbc is not None and self.wbc.point_feet:
+            return True
+        z = self.data.xmat[self._foot_body[side]][6:9]  # the foot's x, y, z axes' world z components
+        return abs(float(z[0])) < LANDED_TILT and abs(float(z[1])) < LANDED_TILT
+
+    def stands_on(self, side: str) -> bool:
+        """Whether a foot touches a surface that faces up (a contact normal within 45 deg of the
+        vertical: a tread, not a stair's riser or edge)."""
+        geoms = self._side_geoms[side]
+        d = self.data
+        for i, (a, b) in enumerate(d.contact.geom.tolist()):
+            if (a in geoms or b in geoms) and abs(float(d.contact.frame[i, 2])) > 0.7071:
+                return True
+        return False
+
     def _touches(self, geoms: frozenset[int]) -> bool:
         """Whether any contact involves one of ``geoms``."""
         return any(a in geoms or b in geoms for a, b in self.data.contact.geom.tolist())
@@ -308,13 +343,22 @@ class ComanSimulation:
             p = self.tracking_controller.contact_point(side)
             if p is not None:
                 self._support = np.array([p[0], p[1], self._support[2]])
+            elif self.contact_landing:  # box feet: the stance sole where it is
+                self._support = self._foot_support(side)
+                self.ankle_target[side] = self.data.site_xpos[self.ix.ankle_site[side]].copy()
         gs = self.clock.gait_state(ctl, max(self.gait_time, 0.0), self._support, self.step_index, self.tick)
         if self.clock.adaptive and ctl.config.timing.swing_speed is not None:
             swing = self.data.site_xpos[self.ix.ankle_site[OTHER[side]]]
             gs = dataclasses.replace(gs, swing_foot=swing[:2].copy())
+        if self.contact_landing and self.lifted and self.swing_gen.frozen:
+            gs = dataclasses.replace(gs, landing=self.swing_gen.target[:2].copy())
         plan = ctl.solve(self.estimated_state(), gs, t)
         self.plan = plan
         self.clock.follow(plan, self.tick)  # adaptive timing: the swing is re-timed to the plan's step end
+        if self.contact_landing and self.lifted and self.clock.adaptive:
+            # never sooner than the swing can land from where its reference is
+            earliest = math.ceil((self.swing_gen.earliest_end(self.time) - self.gait_start) / self.h - 1e-9)
+            self.clock.end = max(self.clock.end, earliest)
         if self.recording:
             self.plans.add_plan(t, plan)
         end = (self.tick // self.replan_ticks + 1) * self.replan_ticks
@@ -335,8 +379,33 @@ class ComanSimulation:
                 if self.recording:
                     self._record()
                 return
-            if self.clock.due(self.tick) or self._touched_down():
+            if self._step_over():
                 self._finish_step()
+
+    def swing_fraction(self) -> float:
+        """landing: contact: the fraction of the swing elapsed (0 before lift-off)."""
+        if not self.lifted:
+            return 0.0
+        return self.swing_gen.fraction(self.time, (self.clock.end + self.shift_ticks) * self.h)
+
+    def swing_may_land(self) -> bool:
+        """Whether a contact of the swing foot now counts as its touchdown."""
+        if self.contact_landing:
+            return self.lifted and self.swing_fraction() >= self.tracking.min_swing_fraction
+        return self.phase >= self.tracking.landing_phase
+
+    def _step_over(self) -> bool:
+        """Whether the current step ends now: landing: clock: when the clock says (or, with adaptive
+        timing, at a touchdown once the foot should be landing); landing: contact: at the swing
+        foot's contact once ``min_swing_fraction`` of the swing passed, or ``max_lateness`` after
+        the planned end without one."""
+        if not self.contact_landing:
+            return self.clock.due(self.tick) or self._touched_down()
+        if not self.lifted:
+            return self.clock.due(self.tick)
+        if self.swing_may_land() and self.landed(OTHER[self.stance_side(self.step_index)]):
+            return True
+        return self.tick >= self.clock.end + self.lateness_ticks
 
     def _touched_down(self) -> bool:
         """Adaptive timing: the swing foot on the ground once it should be landing ends the step."""
@@ -354,11 +423,17 @@ class ComanSimulation:
         dcm_end = st.com[:2] + st.com_vel[:2] / self.omega - plan.footholds[0, :2]
         bounds = plan.dcm_bounds
         out = np.maximum(bounds[:, 0] - dcm_end, dcm_end - bounds[:, 1])
-        self.steps.append({
+        record = {
             "index": self.step_index, "t_end": self.time, "support": self._support.tolist(),
             "landing": plan.footholds[0].tolist(), "landed": new_support.tolist(), "dcm_offset": dcm_end.tolist(),
             "dcm_bounds": bounds.tolist(), "violation_m": float(max(out.max(), 0.0)),
-        })
+        }
+        if self.contact_landing:
+            record["lateness_s"] = (self.tick - self.clock.end) * self.h
+            record["touched_down"] = self.in_contact(landed)
+            record["landing_error_m"] = float(np.hypot(*(new_support[:2] - plan.footholds[0, :2])))
+        self.steps.append(record)
+        self.lifted = False
         d = self.data
         self.ankle_target[landed] = d.site_xpos[self.ix.ankle_site[landed]].copy()
         self._support = new_support

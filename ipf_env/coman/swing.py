@@ -94,6 +94,7 @@ class SwingGenerator:
         self._z: Quintic | None = None
         self._t_land: float | None = None
         self._floor = -math.inf
+        self.frozen = False
 
     def start(self, t: float, ankle: np.ndarray, velocity: np.ndarray | None = None) -> None:
         """Lift-off at ``t`` from the measured ankle position (3,) (and velocity, default at rest)."""
@@ -126,6 +127,8 @@ class SwingGenerator:
         swing = max(t_end - self.t_lift, 1e-6)
         if t < self.t_lift + prm.freeze_fraction * swing:
             self.target = np.asarray(foothold, dtype=float).copy()
+        else:
+            self.frozen = True
         target = self.target
         # x, y: to the target, arriving settle_fraction of the swing before its end, but no sooner
         # than the acceleration bound allows from here (a late cut or move arrives late)

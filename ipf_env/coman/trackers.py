@@ -128,6 +128,7 @@ class QPTracker:
         self._no_qdd = np.zeros(m.nu)
         self._solved_at = 0
         self._cop = np.zeros(3)
+        self._zero3 = np.zeros(3)
         self._ctrl_of = None
         self._ctrl_view = None
 
@@ -175,14 +176,21 @@ class QPTracker:
             tc = sim.tracking
             down = self._feet_down  # the feet with a contact now, as bits (L 1, R 2): before_step's
             touching = tuple(s for s, bit in (("L", 1), ("R", 2)) if down & bit
-                             and (s == stance or (ph := sim.phase) < tc.hold_fraction or ph >= tc.landing_phase))
+                             and (s == stance or sim.phase < tc.hold_fraction or sim.swing_may_land()))
         cop = None
         if not self.qp.point_feet:  # the plan's CoP of this interval, on the support (a buffer the QP reads)
             cop = self._cop
             cop[:2] = plan.cop[plan.interval(elapsed)]
             cop[2] = sim.support[2]
-        tau = self.qp.torques(d, stance, swing, pos, vel, acc, sim.ankle_target[swing], sim.ik_ticks * sim.h,
-                              sim.tracker.q_target, touching, cop)
+        if sim.contact_landing:  # the swing reference at this instant, with its velocity and acceleration
+            if sim.lifted:
+                target, swing_vel, swing_acc = sim.swing_gen.sample(sim.time)
+            else:
+                target, swing_vel, swing_acc = sim.ankle_target[swing], self._zero3, self._zero3
+        else:
+            target, swing_vel, swing_acc = sim.ankle_target[swing], None, None
+        tau = self.qp.torques(d, stance, swing, pos, vel, acc, target, sim.ik_ticks * sim.h,
+                              sim.tracker.q_target, touching, cop, swing_vel, swing_acc)
         if tau is None:
             tau, qdd = self._tau.copy(), self._no_qdd
         else:

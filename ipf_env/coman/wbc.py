@@ -204,14 +204,17 @@ class WholeBodyQP:
                            for s in ("L", "R")}
 
     def torques(self, d, stance: str, swing: str, ref_pos, ref_vel, ref_acc, swing_target, dt: float,
-                q_posture, touching: tuple[str, ...] | None = None, cop=None) -> np.ndarray | None:
+                q_posture, touching: tuple[str, ...] | None = None, cop=None, swing_vel=None,
+                swing_acc=None) -> np.ndarray | None:
         """Joint torques (per actuator) for the current state ``d``, or None if the QP fails.
 
         ``d`` must hold the position- and velocity-dependent quantities of its state (after
         ``mj_step1`` or ``mj_forward``); ``touching``: the feet in contact now (used with
         ``contacts: measured``); ``cop``: the plan's CoP in the world (3,), the target of the box
-        feet's CoP task (ignored for point feet). The joint accelerations of the solution (all
-        ``nv``) are left in :attr:`last_qdd`.
+        feet's CoP task (ignored for point feet); ``swing_vel``, ``swing_acc``: the swing ankle's
+        reference velocity and acceleration at this instant (None: the velocity is the target's move
+        over one IK period ``dt``, held until the next, and no acceleration). The joint accelerations
+        of the solution (all ``nv``) are left in :attr:`last_qdd`.
 
         Here the MuJoCo quantities go into preallocated buffers; the compiled
         :func:`~ipf_env.coman.qp_pieces.assemble` writes the problem from them, DAQP solves it."""
@@ -248,14 +251,19 @@ class WholeBodyQP:
         # swing ankle on its trajectory; its target moves once per IK period ``dt``: the velocity
         # reference is that move over dt, held until the next one (reset when the swing side changes)
         target = np.asarray(swing_target, dtype=float)
-        moved = target.tolist()  # a list comparison: NumPy's any() costs more than the rest of this block
-        if self._swing_side != swing:
-            self._swing_side, self._swing_prev, self._swing_vel = swing, target.copy(), np.zeros(3)
-            self._swing_list = moved
-        elif moved != self._swing_list:
-            self._swing_vel = (target - self._swing_prev) / dt
-            self._swing_prev = target.copy()
-            self._swing_list = moved
+        if swing_vel is not None:
+            vel_ref = np.asarray(swing_vel, dtype=float)
+            acc_ref = self._zero3 if swing_acc is None else np.asarray(swing_acc, dtype=float)
+        else:
+            moved = target.tolist()  # a list comparison: NumPy's any() costs more than the rest of this block
+            if self._swing_side != swing:
+                self._swing_side, self._swing_prev, self._swing_vel = swing, target.copy(), np.zeros(3)
+                self._swing_list = moved
+            elif moved != self._swing_list:
+                self._swing_vel = (target - self._swing_prev) / dt
+                self._swing_prev = target.copy()
+                self._swing_list = moved
+            vel_ref, acc_ref = self._swing_vel, self._zero3
         use_cop = cop is not None
         assemble(qp.P, qp.q, qp.A, qp.lower, qp.upper, layout.T, layout.t, qp.P0, qp.lower0, qp.upper0,
                  layout.rows_at, self._M, d.qfrc_bias, d.qfrc_passive, d.qpos, d.qvel,
@@ -263,7 +271,7 @@ class WholeBodyQP:
                  self._rows, self._rows_dot, n_rows, d.xmat, self._bodies[swing], self._ankle[swing],
                  self._com, self._com_vel,
                  np.asarray(ref_pos, dtype=float), np.asarray(ref_vel, dtype=float), np.asarray(ref_acc, dtype=float),
-                 target, self._swing_vel, np.asarray(cop, dtype=float) if use_cop else self._zero3, use_cop,
+                 target, vel_ref, acc_ref, np.asarray(cop, dtype=float) if use_cop else self._zero3, use_cop,
                  swing in feet, np.asarray(q_posture, dtype=float), self.act_qpos, self.act_dof,
                  self._posture_weight, self._q_range, self._q_limited, self.tau_lim, self._prm)
         x = qp.solve(self.c.solver)

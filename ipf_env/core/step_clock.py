@@ -5,7 +5,10 @@ of the gait clock, as before; with ``timing.adaptive`` each plan says how long t
 still lasts (``Plan.time_remaining``) and the clock moves the step's end there; the next step
 starts when it ends (or, on the robot, when the swing foot touches down) and lasts ``T`` until a
 plan says otherwise. A scheduler (the envs' ``adjust_timing`` action) may also cap the current
-step's duration (:meth:`StepClock.set_cap`). Times are in physics ticks of the gait clock.
+step's duration (:meth:`StepClock.set_cap`). With ``follows_touchdown`` (the robot's
+``tracking.landing: contact``) fixed timing too keeps each step's start and end in ticks: a step
+starts at the touchdown that ended the one before, and the NMPC is given the step's remaining and
+elapsed time. Times are in physics ticks of the gait clock.
 """
 
 from __future__ import annotations
@@ -27,6 +30,7 @@ class StepClock:
     cap: int | None = None  # longest duration of the current step, ticks (None: no cap)
     cap_floor: int = 1  # a capped step still lasts this long after the tick the cap applies at
     next_duration: float | None = None  # the latest plan's duration of the next step, s (None: T)
+    follows_touchdown: bool = False  # fixed timing: steps start at the touchdowns, not at n T
 
     def __post_init__(self) -> None:
         self.reset()
@@ -36,13 +40,19 @@ class StepClock:
         self.next_duration = None
 
     @property
+    def ticked(self) -> bool:
+        """Whether the step's start and end are kept in ticks (adaptive timing, or a fixed one that
+        follows the touchdowns)."""
+        return self.adaptive or self.follows_touchdown
+
+    @property
     def duration(self) -> float:
         """Planned duration of the current step, s (fixed timing: the nominal)."""
-        return (self.end - self.start) * self.h if self.adaptive else self.nominal
+        return (self.end - self.start) * self.h if self.ticked else self.nominal
 
     def phase(self, t: float, step_index: int) -> float:
         """Fraction of the current step elapsed at gait time ``t`` (fixed timing: ``t / T - n``)."""
-        if not self.adaptive:
+        if not self.ticked:
             return t / self.nominal - step_index
         return (t / self.h - self.start) / max(self.end - self.start, 1)
 
@@ -54,9 +64,11 @@ class StepClock:
         elapsed time)."""
         if self.adaptive and self.cap is not None:
             self.end = min(self.end, max(self.start + self.cap, tick + self.cap_floor))
-        if not self.adaptive:
+        if not self.ticked:
             return controller.gait_state(t, support, step_index)
-        gs = controller.gait_state(t, support, step_index, self.remaining(tick), (tick - self.start) * self.h)
+        # a step waiting for its touchdown past its planned end ends at the next tick for the NMPC
+        remaining = max(self.remaining(tick), self.h)
+        gs = controller.gait_state(t, support, step_index, remaining, (tick - self.start) * self.h)
         if self.next_duration is not None:  # as the last plan of this step planned it
             gs = dataclasses.replace(gs, next_duration=self.next_duration)
         return gs

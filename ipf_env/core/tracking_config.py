@@ -81,7 +81,32 @@ class TrackingConfig(BaseModel):
         description="fraction of the swing with the foot over its target; None: 0.1 for wbc, 0.2 for servo")
     swing_land_fraction: float = Field(
         1.0, gt=0.5, le=1.0, description="the swing foot reaches the ground at this fraction of the swing")
-    touchdown_depth: float = Field(0.002, ge=0.0, le=0.02, description="landing target below the terrain, m (ensures contact)")
+    touchdown_depth: float = Field(
+        0.002, ge=0.0, le=0.02, description="landing: clock: landing target below the terrain, m (ensures contact)")
+    landing: Literal["clock", "contact"] = Field(
+        "clock", description="clock: a phase-based swing reference, the step ends when the clock says and the support "
+                             "is the foot where it is then; contact: the swing re-planned every IK period "
+                             "(ipf_env.coman.swing) with its velocity and acceleration fed to the whole-body QP, "
+                             "the step ends on the swing foot's contact, the NMPC's clock follows the touchdown and "
+                             "its support is the stance sole where it is")
+    min_swing_fraction: float = Field(
+        0.5, ge=0.0, le=1.0, description="landing: contact: a contact ends the step once this much of the swing passed")
+    max_lateness: float = Field(
+        0.05, ge=0.0, le=0.5, description="landing: contact: s a step waits past its planned end for contact")
+    freeze_fraction: float = Field(
+        0.8, ge=0.0, le=1.0, description="landing: contact: the swing follows the plan's foothold until this "
+                                         "fraction of the swing, then keeps it")
+    touchdown_velocity: float = Field(
+        0.15, ge=0.0, le=1.0, description="landing: contact: downward ankle velocity at the ground, m/s; the "
+                                          "reference keeps descending at it until contact")
+    land_early: float = Field(
+        0.02, ge=0.0, le=0.1, description="landing: contact: the ankle reaches the ground this long before the "
+                                          "step's planned end, s")
+    max_depth: float = Field(
+        0.02, ge=0.0, le=0.05, description="landing: contact: how far below the ground the reference descends, m")
+    swing_max_acceleration: float = Field(
+        80.0, gt=0.0, le=500.0, description="landing: contact: m/s^2 a re-planned move may peak at: a late re-timing or "
+                                            "foothold change lands later rather than faster")
     weight_shift_duration: float | None = Field(
         None, ge=0.0, le=5.0,
         description="initial double-support weight shift, s (0: start stepping at once); None: 0 for wbc, 1.2 for servo")

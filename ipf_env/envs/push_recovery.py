@@ -40,11 +40,13 @@ from gymnasium import spaces
 
 from ipf_env.core.protocol import Simulation
 from ipf_env.core.pushes import Push
+from ipf_env.core.scenario import deep_merge
+from ipf_env.core.tracking_config import TrackingConfig
 from ipf_env.envs.config import STRATEGY_GROUPS, PushEnvConfig, parse_env_config
 from nmpc.config import WEIGHT_NAMES
 from nmpc.exceptions import ConfigError
 
-__all__ = ["OBS_BOUND", "STRATEGY_GROUPS", "ComanPushEnv", "IPFPushEnv", "PushEnvConfig",
+__all__ = ["OBS_BOUND", "STRATEGY_GROUPS", "ComanPushEnv", "ComanPushEnvV1", "IPFPushEnv", "PushEnvConfig",
            "PushRecoveryEnv", "parse_env_config"]
 
 #: Every observation entry is clipped to this magnitude (finite bounds for the spaces).
@@ -269,16 +271,24 @@ class IPFPushEnv(PushRecoveryEnv):
 
 
 class ComanPushEnv(PushRecoveryEnv):
-    """Push recovery on the MuJoCo COMAN (finite feet, stepping in place by default).
+    """Push recovery on the MuJoCo COMAN (``ComanPush-v0``: finite feet, stepping in place by default).
 
-    The clock starts with the robot standing; the reset runs the 1.2 s double-support
-    weight shift, so the first step happens at t = 1.2 s. ``render_mode="rgb_array"`` renders
-    headless (``MUJOCO_GL=egl``) from a camera that follows the CoM, with the push drawn as
-    a red arrow.
+    The clock starts with the robot standing; under the whole-body QP (the default) it steps at
+    once, under the servos (``tracking={"controller": "servo"}``) after a 1.2 s weight shift.
+    ``render_mode="rgb_array"`` renders headless (``MUJOCO_GL=egl``) from a camera that follows the
+    CoM, with the push drawn as a red arrow.
     """
+
+    #: tracking options of this version, under the ones given as the ``tracking`` kwarg
+    TRACKING_DEFAULTS: dict[str, Any] = {}
 
     def __init__(self, render_mode: str | None = None, **kwargs: Any) -> None:
         kwargs.setdefault("plant", "coman")
+        if self.TRACKING_DEFAULTS:
+            given = kwargs.get("tracking", {})
+            if isinstance(given, TrackingConfig):
+                given = given.model_dump(exclude_unset=True)
+            kwargs["tracking"] = deep_merge(self.TRACKING_DEFAULTS, given) if isinstance(given, dict) else given
         self._renderer = None
         super().__init__(render_mode=render_mode, **kwargs)
 
@@ -305,3 +315,12 @@ class ComanPushEnv(PushRecoveryEnv):
             self._renderer.close()
             self._renderer = None
         super().close()
+
+
+class ComanPushEnvV1(ComanPushEnv):
+    """``ComanPush-v1``: steps that land. The swing is re-planned every IK period and fed to the
+    whole-body QP with its velocity and acceleration, a step ends on the swing foot's touchdown
+    (the NMPC's clock follows it) and the NMPC's support is the stance sole where it is
+    (``tracking.landing = "contact"``; docs/coman.md). Spaces and reward as ``ComanPush-v0``."""
+
+    TRACKING_DEFAULTS = {"landing": "contact"}
