@@ -103,8 +103,9 @@ class SwingGenerator:
         self.t_lift = float(t)
         self.ground_start = float(p[2])
         self.target = p.copy()
-        self._t_land: float | None = None
+        self._t_land = None
         self._floor = -math.inf
+        self.frozen = False
         # a zero-length plan: the start state, moving at its velocity, until the first plan
         self._xy = tuple(Quintic(t, 0.0, (float(p[k]), float(v[k]), 0.0, 0.0, 0.0, 0.0)) for k in range(2))
         self._z = Quintic(t, 0.0, (float(p[2]), float(v[2]), 0.0, 0.0, 0.0, 0.0))

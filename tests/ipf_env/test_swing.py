@@ -104,3 +104,13 @@ def test_the_first_state_is_the_measured_foot():
     assert gen.sample(0.2)[0] == pytest.approx(measured)
     gen.plan(0.2, 0.8, np.array([0.1, 0.07, 0.08]))
     assert gen.sample(0.2)[0] == pytest.approx(measured) and gen.sample(0.2)[1] == pytest.approx(np.zeros(3))
+
+
+def test_a_new_swing_starts_free_of_the_last_one():
+    """A generator reused for the next step follows the new foothold and plans a new descent."""
+    gen, _, _, _ = run({}, until=0.8 + 0.1)
+    assert gen.frozen and gen.landing_time is not None
+    gen.start(0.96, np.array([0.1, 0.07, 0.08]))
+    assert not gen.frozen and gen.landing_time is None
+    gen.plan(0.96, 1.6, np.array([0.0, -0.07, 0.08]))
+    assert gen.target == pytest.approx([0.0, -0.07, 0.08])
