@@ -109,6 +109,10 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--steps", type=int, default=3000, help="timed steps per env")
     parser.add_argument("--rounds", type=int, default=5, help="interleaved rounds per env")
     parser.add_argument("--warmup", type=int, default=100, help="untimed steps per env first")
+    parser.add_argument("--coman", nargs="+", default=["ipf_env/ComanPush-v0"],
+                        help="robot env ids measured with random and zero actions (e.g. ipf_env/ComanPush-v1)")
+    parser.add_argument("--no-servo", action="store_true", help="skip the servo-tracker ComanPush-v0 row")
+    parser.add_argument("--no-ipf", action="store_true", help="skip the IPFPush-v0 row")
     args = parser.parse_args(argv)
     if args.steps < 1 or args.rounds < 1 or args.warmup < 0:
         parser.error(f"--steps {args.steps} and --rounds {args.rounds} must be >= 1, --warmup {args.warmup} >= 0")
@@ -116,9 +120,11 @@ def main(argv: list[str] | None = None) -> int:
         reference = humanoid_v5(args.warmup)
     except Exception as e:  # noqa: BLE001 - report, do not hide
         reference, error = None, {"env": "Humanoid-v5", "error": f"{type(e).__name__}: {e}"}
-    subjects = [("ipf_env/IPFPush-v0", {}), ("ipf_env/ComanPush-v0", {}),
-                ("ipf_env/ComanPush-v0", {"zero_action": True}),
-                ("ipf_env/ComanPush-v0", {"tracking": {"controller": "servo"}})]
+    subjects = [] if args.no_ipf else [("ipf_env/IPFPush-v0", {})]
+    for env_id in args.coman:
+        subjects += [(env_id, {}), (env_id, {"zero_action": True})]
+    if not args.no_servo:
+        subjects.append(("ipf_env/ComanPush-v0", {"tracking": {"controller": "servo"}}))
     rows = []
     for env_id, kw in subjects:
         runner = Runner(env_id, **kw)

@@ -356,9 +356,13 @@ class ComanSimulation:
         self.plan = plan
         self.clock.follow(plan, self.tick)  # adaptive timing: the swing is re-timed to the plan's step end
         if self.contact_landing and self.lifted and self.clock.adaptive:
-            # never sooner than the swing can land from where its reference is
+            # never sooner than the swing can land from where its reference is; once its descent is
+            # planned, when it lands
             earliest = math.ceil((self.swing_gen.earliest_end(self.time) - self.gait_start) / self.h - 1e-9)
-            self.clock.end = max(self.clock.end, earliest)
+            if self.swing_gen.landing_time is not None:
+                self.clock.end = earliest
+            else:
+                self.clock.end = max(self.clock.end, earliest)
         if self.recording:
             self.plans.add_plan(t, plan)
         end = (self.tick // self.replan_ticks + 1) * self.replan_ticks

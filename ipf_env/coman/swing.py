@@ -126,10 +126,11 @@ class SwingGenerator:
         prm = self.p
         pos, vel, acc = self.sample(t)
         swing = max(t_end - self.t_lift, 1e-6)
-        if t < self.t_lift + prm.freeze_fraction * swing:
-            self.target = np.asarray(foothold, dtype=float).copy()
-        else:
+        # the foothold is followed until the descent is planned and freeze_fraction of the swing passed
+        if self._t_land is not None and t >= self.t_lift + prm.freeze_fraction * swing:
             self.frozen = True
+        if not self.frozen:
+            self.target = np.asarray(foothold, dtype=float).copy()
         target = self.target
         # x, y: to the target, arriving settle_fraction of the swing before its end, but no sooner
         # than the acceleration bound allows from here (a late cut or move arrives late)
@@ -148,11 +149,10 @@ class SwingGenerator:
         top = max(self.ground_start, ground) + prm.lift
         vd = prm.touchdown_velocity
         self._floor = ground - prm.max_depth
-        t_land = max(t_end - prm.land_early, t_xy)
-        if self._t_land is not None:
-            t_land = max(t_land, self._t_land)
+        if self._t_land is not None:  # a planned descent keeps its landing time
+            t_land = self._t_land
         else:
-            t_land = max(t_land, t + self._least_time(max(float(pos[2]) - ground, 0.0)))
+            t_land = max(t_end - prm.land_early, t_xy, t + self._least_time(max(float(pos[2]) - ground, 0.0)))
         span = max(t_land - self.t_lift, 1e-6)
         t_apex = self.t_lift + prm.rise_fraction * span
         t_descent = t_land - prm.rise_fraction * span
