@@ -397,3 +397,74 @@ def test_a_mistyped_tracking_key_in_a_file_names_the_file_the_path_and_the_allow
         load_scenario(path)
     message = str(e.value)
     assert str(path) in message and "tracking.wbc.w_coop" in message and "w_cop" in message.split("allowed:")[1]
+
+
+def _landing(duration, **tracking):
+    return short(duration, tracking={"landing": "contact", **tracking})
+
+
+def test_contact_landing_ends_a_step_at_an_early_touchdown():
+    """``landing: contact``: a swing that reaches the ground 0.1 s before the planned end ends its
+    step on that contact (the NMPC's clock follows: the next step starts there)."""
+    r = run_coman(_landing(2.0, land_early=0.1))
+    steps = r.steps
+    assert not r.summary["fell"] and len(steps) >= 2
+    for s in steps:
+        assert s["touched_down"] and -0.12 < s["lateness_s"] < -0.06, s
+    # the next step lasts T from the touchdown, not from n T
+    assert steps[1]["t_end"] - steps[0]["t_end"] == pytest.approx(0.8 - 0.09, abs=0.03)
+
+
+def test_contact_landing_waits_for_a_late_touchdown_up_to_the_bound():
+    """The first foothold is planned 1 cm above the floor: the reference reaches it 20 ms early,
+    keeps descending at 0.15 m/s and the step waits for the contact (bounded by max_lateness)."""
+    waits = run_coman(short(1.2, tracking={"landing": "contact", "max_lateness": 0.2}, step_heights=[0.0, 0.01, 0.0]))
+    first = waits.steps[0]
+    assert first["touched_down"] and 0.02 < first["lateness_s"] < 0.1, first
+    bounded = run_coman(short(1.2, tracking={"landing": "contact", "max_lateness": 0.01}, step_heights=[0.0, 0.01, 0.0]))
+    assert not bounded.steps[0]["touched_down"] and bounded.steps[0]["lateness_s"] == pytest.approx(0.01, abs=0.006)
+
+
+def test_contact_landing_puts_the_support_where_a_foot_landed_off_target():
+    """A swing tracked loosely (the swing gains 40 / 12 instead of 2500 / 100) lands 8 mm off its
+    planned foothold; every NMPC solve on the landed foot gets that sole as measured (ankle xy, sole
+    height) as its support."""
+    sim = ComanSimulation(_landing(1.2, wbc={"kp_swing": 40.0, "kd_swing": 12.0}))
+    solve, seen = sim.controller.solve, []
+
+    def spy(state, gs, t):
+        stance = sim.stance_side(sim.step_index)
+        if sim.step_index >= 1 and sim.in_contact(stance):
+            a = sim.data.site_xpos[sim.ix.ankle_site[stance]]
+            sole = sim.data.site_xpos[sim.ix.sole_site[stance]]
+            seen.append(np.abs(np.asarray(gs.support) - np.array([a[0], a[1], sole[2]])).max())
+        return solve(state, gs, t)
+
+    sim.controller.solve = spy
+    while sim.time < 1.2 and not sim.fell:
+        sim.control_step()
+    assert not sim.fell and len(seen) >= 2
+    assert max(seen) == 0.0
+    assert sim.steps[0]["landing_error_m"] > 0.005  # it did land off target
+
+
+def test_comanpush_v1_is_v0_with_contact_landing():
+    """ComanPush-v1 with ``tracking={"landing": "clock"}`` is ComanPush-v0, bit for bit; its default
+    lands by contact."""
+    import gymnasium as gym
+
+    def rollout(env_id, **kwargs):
+        env = gym.make(env_id, **kwargs)
+        obs, _ = env.reset(seed=4)
+        out = [obs]
+        rng = np.random.default_rng(4)
+        for _ in range(30):
+            obs, *_ = env.step(rng.uniform(-1, 1, env.action_space.shape).astype(np.float32))
+            out.append(obs)
+        return np.array(out), env.unwrapped.sim.tracking.landing
+
+    v0, landing0 = rollout("ipf_env/ComanPush-v0")
+    v1_clock, _ = rollout("ipf_env/ComanPush-v1", tracking={"landing": "clock"})
+    v1, landing1 = rollout("ipf_env/ComanPush-v1")
+    assert (landing0, landing1) == ("clock", "contact")
+    assert np.array_equal(v0, v1_clock) and not np.array_equal(v0, v1)
