@@ -166,6 +166,8 @@ class NMPC:
         horizon."""
         tc, r = self.config.timing, self.replan_period
         lo = max(tc.min_duration - gs.elapsed, r)
+        if gs.min_time_remaining is not None:  # the plant's swing cannot land sooner
+            lo = max(lo, gs.min_time_remaining)
         hi = min(tc.max_duration - gs.elapsed, self.config.horizon.duration)
         if hi < lo - 1e-9:
             return []

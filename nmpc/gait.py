@@ -167,6 +167,8 @@ class GaitState:
             ``timing.next_durations``); None: T, as every later step.
         landing: the first landing point (x, y), m, fixed: the plant's swing foot is committed to
             it (late in its swing); None: the NMPC chooses it.
+        min_time_remaining: adaptive timing: the soonest the plant can end the current step, s (its
+            swing foot's earliest landing); None: ``timing.min_duration`` alone bounds it.
     """
 
     step_index: int
@@ -179,6 +181,7 @@ class GaitState:
     swing_foot: np.ndarray | None = None
     next_duration: float | None = None
     landing: np.ndarray | None = None
+    min_time_remaining: float | None = None
 
 
 def gait_state(gait: GaitConfig, time_in_gait: float, support: np.ndarray, n_future: int,

@@ -350,8 +350,11 @@ class ComanSimulation:
         if self.clock.adaptive and ctl.config.timing.swing_speed is not None:
             swing = self.data.site_xpos[self.ix.ankle_site[OTHER[side]]]
             gs = dataclasses.replace(gs, swing_foot=swing[:2].copy())
-        if self.contact_landing and self.lifted and self.swing_gen.frozen:
-            gs = dataclasses.replace(gs, landing=self.swing_gen.target[:2].copy())
+        if self.contact_landing:
+            if self.lifted and self.swing_gen.frozen:
+                gs = dataclasses.replace(gs, landing=self.swing_gen.target[:2].copy())
+            if self.clock.adaptive:  # the NMPC plans no step end sooner than the swing can land
+                gs = dataclasses.replace(gs, min_time_remaining=self._earliest_end() - t)
         plan = ctl.solve(self.estimated_state(), gs, t)
         self.plan = plan
         self.clock.follow(plan, self.tick)  # adaptive timing: the swing is re-timed to the plan's step end
@@ -385,6 +388,15 @@ class ComanSimulation:
                 return
             if self._step_over():
                 self._finish_step()
+
+    def _earliest_end(self) -> float:
+        """landing: contact: the soonest the current step can end (simulation clock), s: the swing's
+        :meth:`~ipf_env.coman.swing.SwingGenerator.earliest_end`, or before lift-off the lift-off
+        plus a whole swing."""
+        if self.lifted:
+            return self.swing_gen.earliest_end(self.time)
+        lift_off = (self.clock.start + self.shift_ticks) * self.h + self.tracking.hold_fraction * self.clock.duration
+        return max(lift_off, self.time) + self.swing_gen.least_swing_time()
 
     def swing_fraction(self) -> float:
         """landing: contact: the fraction of the swing elapsed (0 before lift-off)."""

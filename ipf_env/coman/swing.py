@@ -188,6 +188,11 @@ class SwingGenerator:
         return t + max(self._least_time(float(np.hypot(d[0], d[1]))), self._least_time(max(float(d[2]), 0.0))) \
             + self.p.land_early
 
+    def least_swing_time(self) -> float:
+        """The shortest whole swing this shape allows: up ``lift`` and down again within
+        ``max_acceleration``, plus ``land_early``, s."""
+        return 2.0 * self._least_time(self.p.lift) + self.p.land_early
+
     def _least_time(self, distance: float) -> float:
         """The shortest rest-to-rest quintic over ``distance`` within ``max_acceleration``
         (its peak acceleration is ``10 / sqrt(3) d / T^2``)."""
