@@ -343,9 +343,15 @@ class ComanSimulation:
             p = self.tracking_controller.contact_point(side)
             if p is not None:
                 self._support = np.array([p[0], p[1], self._support[2]])
-            elif self.contact_landing:  # box feet: the stance sole where it is
+            elif self.contact_landing and self.landed(side):
+                # box feet: the stance sole where it lies flat (a foot rolling over an edge keeps the
+                # support where it lay: its ankle moves, the ground under it does not)
                 self._support = self._foot_support(side)
                 self.ankle_target[side] = self.data.site_xpos[self.ix.ankle_site[side]].copy()
+        swing_side = OTHER[side]
+        if self.contact_landing and not self.lifted and self.landed(swing_side):
+            # the swing foot before lift-off: its target is where it stands (the swing starts there)
+            self.ankle_target[swing_side] = self.data.site_xpos[self.ix.ankle_site[swing_side]].copy()
         gs = self.clock.gait_state(ctl, max(self.gait_time, 0.0), self._support, self.step_index, self.tick)
         if self.clock.adaptive and ctl.config.timing.swing_speed is not None:
             swing = self.data.site_xpos[self.ix.ankle_site[OTHER[side]]]
