@@ -1,7 +1,7 @@
 """Touchdown benchmark: do the robot's steps land where and when the NMPC plans them?
 
-    python -m benchmarks.touchdown --env ipf_env/ComanPush-v1 \\
-        --fixed runs/v1_fixed/summary.json --adaptive runs/v1_timing/summary.json --out runs/touchdown
+    python -m benchmarks.touchdown --fixed runs/v1_fixed/summary.json --adaptive runs/v1_timing/summary.json \\
+        --out runs/touchdown
 
 Over the pushed episodes of a push-recovery sweep (``tuning.evaluate``'s ``summary.json``: its
 grid, seed and env kwargs; every force of each (direction, onset) condition up to the largest it
@@ -11,11 +11,12 @@ recovered, the push on the gait clock as the sweep puts it), with Table II's wei
   minus the step's planned end (the clock's end at the step's last tick), s;
 * **landing error**: the landed ankle's xy 50 ms after that contact against the step's final
   planned foothold, m;
-* **support error**: over the stance on the landed foot, the distance between the NMPC's support
-  and the stance sole (ankle xy, sole height), p95 of the physics ticks, m;
-* **reference discontinuity**: the largest change of the swing ankle's reference over one IK
-  period beyond its previous velocity's extrapolation, m (the velocity the whole-body QP is given:
-  the reference's own, or the previous period's move);
+* **support error**: over the stance on the landed foot, while it lies flat, the distance between
+  the NMPC's support and the stance sole (ankle xy, sole height), p95 of the physics ticks, m; and
+  the fraction of the stance's contact ticks with the foot not flat (rolling over an edge);
+* **reference discontinuity**: from lift-off on, the largest change of the swing ankle's reference
+  over one IK period beyond its previous velocity's extrapolation, m (the velocity the whole-body
+  QP is given: the reference's own, or the previous period's move);
 * **torque-limit fraction**: the fraction of the step's physics ticks with a leg actuator at its
   torque limit.
 
@@ -53,7 +54,8 @@ def trace_episode(env_id: str, env_kwargs: dict, push: dict, seed: int, horizon:
     limits = sim.model.actuator_forcerange[leg_act]
     ik_ticks = sim.ik_ticks
     steps: list[dict] = []
-    support_errors: dict[int, list[float]] = {}  # per step index: the stance's support errors
+    support_errors: dict[int, list[float]] = {}  # per step index: the stance's support errors (foot flat)
+    rolled: dict[int, int] = {}  # per step index: stance ticks in contact but not flat
     state = {"index": sim.step_index, "ticks": 0, "limit": 0, "refs": [], "end": None,
              "duration": None, "foothold": None, "pending": []}
 
@@ -90,7 +92,8 @@ def trace_episode(env_id: str, env_kwargs: dict, push: dict, seed: int, horizon:
         force = s.data.actuator_force[leg_act]
         if np.any((force <= limits[:, 0] * 0.999) | (force >= limits[:, 1] * 0.999)):
             state["limit"] += 1
-        if s.tick % ik_ticks == 0:
+        swinging = s.lifted if s.contact_landing else s.phase > s.tracking.hold_fraction
+        if s.tick % ik_ticks == 0 and swinging:  # the swing's own reference, from lift-off on
             state["refs"].append(swing_reference())
         state["end"] = (s.clock.end + s.shift_ticks) * s.h if s.clock.ticked else \
             s.gait_start + (s.step_index + 1) * s.gait.step_duration
@@ -100,8 +103,10 @@ def trace_episode(env_id: str, env_kwargs: dict, push: dict, seed: int, horizon:
         a = s.data.site_xpos[ix.ankle_site[stance]]
         sole = s.data.site_xpos[ix.sole_site[stance]]
         real = np.array([a[0], a[1], sole[2]])
-        if s.in_contact(stance):
+        if s.landed(stance):  # the stance sole lies flat: its pose is the support's truth
             support_errors.setdefault(s.step_index, []).append(float(np.linalg.norm(s.support - real)))
+        elif s.in_contact(stance):
+            rolled[s.step_index] = rolled.get(s.step_index, 0) + 1
         for rec in list(state["pending"]):  # steps ended, their landing foot not yet down and settled
             side = rec["landing_side"]
             if rec["contact_time"] is None:
@@ -122,10 +127,13 @@ def trace_episode(env_id: str, env_kwargs: dict, push: dict, seed: int, horizon:
     for rec in steps:  # step n landed the foot that stands in step n + 1
         e = support_errors.get(rec["index"] + 1)
         rec["support_error_p95_m"] = None if not e else float(np.percentile(e, 95))
+        flat, tilted = len(e or ()), rolled.get(rec["index"] + 1, 0)
+        rec["stance_not_flat_fraction"] = tilted / max(flat + tilted, 1)
     out = []
     for rec in steps:
         rec = {k: (v.tolist() if isinstance(v, np.ndarray) else v) for k, v in rec.items() if not k.startswith("_")}
         rec["lateness_s"] = None if rec["contact_time"] is None else rec["contact_time"] - rec["planned_end"]
+        rec["push"] = push
         out.append(rec)
     return out
 
@@ -134,28 +142,31 @@ def _trace(args) -> list[dict]:
     return trace_episode(*args)
 
 
-def episodes(summary: dict, env_id: str, env_kwargs: dict) -> list[tuple]:
-    """The sweep's pushed episodes up to each condition's largest recovered push."""
+def episodes(summary: dict) -> list[tuple]:
+    """The sweep's pushed episodes up to each condition's largest recovered push (its env, kwargs,
+    grid and seeds as ``tuning.evaluate`` wrote them)."""
     import gymnasium as gym
 
     import ipf_env  # noqa: F401
     from tuning.sweep import SweepSpec
 
-    spec = SweepSpec(env_id, tuple(summary["forces"]), summary["directions"], summary["phases"], summary["seed"],
-                     base_onset=summary.get("base_onset", 2.0), env_kwargs=tuple(sorted(env_kwargs.items())),
-                     direction_offset_deg=summary.get("direction_offset_deg", 0.0))
+    env_id, env_kwargs = summary["env"], dict(summary["env_kwargs"])
+    directions = summary["directions_deg"]
+    spec = SweepSpec(env_id, tuple(summary["forces_N"]), len(directions), summary["phases"], summary["seeds"]["base"],
+                     base_onset=summary["base_onset_s"], duration=summary["push_duration_s"],
+                     env_kwargs=tuple(sorted(env_kwargs.items())), direction_offset_deg=summary["direction_offset_deg"])
     env = gym.make(env_id, **env_kwargs)
     sim = env.unwrapped.sim
     T, start = sim.gait.step_duration, sim.gait_start
     env.close()
+    best = summary["max_recoverable_force_N"]["per_direction"]
     out = []
-    best = summary["max_recoverable_force_N"]["per_condition"]
-    for d in range(spec.directions):
+    for d, deg in enumerate(directions):
+        per_phase = best[f"{deg:g}"]["per_phase"]
         for p in range(spec.phases):
-            top = best[d][p]
             angle = spec.direction(d)
             for F in spec.forces:
-                if F <= 0.0 or F > top + 1e-9:
+                if F <= 0.0 or F > per_phase[p] + 1e-9:
                     continue
                 push = {"time": start + spec.onset(p, T), "duration": spec.duration,
                         "force": [F * math.cos(angle), F * math.sin(angle), 0.0]}
@@ -185,7 +196,8 @@ def aggregate(steps: list[dict], nominal: float, h: float) -> dict:
         "support_error_median_m": q([s["support_error_p95_m"] for s in steps], 50),
         "discontinuity_max_m": q([s["discontinuity_m"] for s in steps], 100),
         "discontinuity_p95_m": q([s["discontinuity_m"] for s in steps], 95),
-        "torque_limit_fraction_mean": q([s["torque_limit_fraction"] for s in steps], 50) if steps else None,
+        "torque_limit_fraction_mean": float(np.mean([s["torque_limit_fraction"] for s in steps])) if steps else None,
+        "stance_not_flat_fraction_mean": float(np.mean([s["stance_not_flat_fraction"] for s in steps])) if steps else None,
     }
 
 
@@ -215,35 +227,36 @@ def plot(results: dict, path: Path) -> None:
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    parser.add_argument("--env", default="ipf_env/ComanPush-v1")
     parser.add_argument("--fixed", required=True, help="summary.json of the fixed-timing sweep (Table II)")
-    parser.add_argument("--adaptive", help="summary.json of the adaptive-timing sweep")
-    parser.add_argument("--adaptive-nmpc", default="finite_feet_timing")
+    parser.add_argument("--adaptive", help="summary.json of the adaptive-timing sweep (e.g. nmpc finite_feet_timing)")
     parser.add_argument("--out", required=True)
     parser.add_argument("--workers", type=int, default=2)
     args = parser.parse_args(argv)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    runs = {"fixed": (args.fixed, {})}
+    runs = {"fixed": args.fixed}
     if args.adaptive:
-        runs["adaptive"] = (args.adaptive, {"nmpc": args.adaptive_nmpc})
+        runs["adaptive"] = args.adaptive
     import gymnasium as gym
 
     import ipf_env  # noqa: F401
 
     results = {}
-    for mode, (path, kwargs) in runs.items():
+    env_ids = set()
+    for mode, path in runs.items():
         summary = json.loads(Path(path).read_text())
-        eps = episodes(summary, args.env, kwargs)
+        eps = episodes(summary)
+        env_ids.add(summary["env"])
+        kwargs = dict(summary["env_kwargs"])
         with ProcessPoolExecutor(args.workers) as pool:
             traces = list(pool.map(_trace, eps, chunksize=2))
         steps = [s for tr in traces for s in tr]
-        env = gym.make(args.env, **kwargs)
+        env = gym.make(summary["env"], **kwargs)
         nominal, h = env.unwrapped.sim.gait.step_duration, env.unwrapped.sim.h
         env.close()
         results[mode] = {"episodes": len(eps), "aggregate": aggregate(steps, nominal, h), "steps": steps}
         print(mode, json.dumps(results[mode]["aggregate"]), flush=True)
-    (out / "touchdown.json").write_text(json.dumps({"env": args.env, **results}, indent=1))
+    (out / "touchdown.json").write_text(json.dumps({"env": sorted(env_ids), **results}, indent=1))
     plot(results, out / "touchdown.png")
     print(f"wrote {out}/touchdown.json, touchdown.png")
     return 0
