@@ -468,3 +468,19 @@ def test_comanpush_v1_is_v0_with_contact_landing():
     v1, landing1 = rollout("ipf_env/ComanPush-v1")
     assert (landing0, landing1) == ("clock", "contact")
     assert np.array_equal(v0, v1_clock) and not np.array_equal(v0, v1)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", ["coman_step_in_place", "coman_walk", "coman_push_step_in_place", "coman_stairs",
+                                  "coman_passage_point_feet"])
+def test_every_shipped_coman_scenario_passes_with_contact_landing(name):
+    """ComanPush-v1's landing (``tracking.landing: contact``) on every shipped robot scenario: no
+    fall, every step ended by a touchdown; the point feet stay under the 1 m wide ceiling."""
+    sc = load_scenario(name)
+    r = run_coman(sc.updated(tracking={**sc.tracking_options(), "landing": "contact"}))
+    assert not r.summary["fell"]
+    assert all(s["touched_down"] for s in r.steps)
+    if sc.passages:
+        com = r.trajectory["com"]
+        under = (com[:, 0] > 0.4) & (com[:, 0] < 1.6)
+        assert under.any() and np.abs(com[under, 1]).max() < 0.4 and r.summary["ceiling_touches"] == 0
