@@ -159,10 +159,10 @@ def episodes(summary: dict) -> list[tuple]:
     sim = env.unwrapped.sim
     T, start = sim.gait.step_duration, sim.gait_start
     env.close()
-    best = summary["max_recoverable_force_N"]["per_direction"]
+    best = list(summary["max_recoverable_force_N"]["per_direction"].values())  # in the directions' order
     out = []
-    for d, deg in enumerate(directions):
-        per_phase = best[f"{deg:g}"]["per_phase"]
+    for d in range(len(directions)):
+        per_phase = best[d]["per_phase"]
         for p in range(spec.phases):
             angle = spec.direction(d)
             for F in spec.forces:
