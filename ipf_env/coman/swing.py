@@ -76,9 +76,9 @@ class SwingParameters:
     freeze_fraction: float = 0.8  # of the swing: the foothold is frozen after this
     rise_fraction: float = 0.3  # of the swing until the apex (and the descent's length)
     land_early: float = 0.02  # s before the planned end at which the ankle reaches the ground
-    touchdown_velocity: float = 0.15  # m/s downward at the ground, and after it until contact
+    touchdown_velocity: float = 0.3  # m/s downward at the ground, and after it until contact
     max_depth: float = 0.02  # m below the ground the reference descends to at most
-    max_acceleration: float = 80.0  # m/s^2 a re-planned rest-to-rest move may peak at (bounds a late cut)
+    max_acceleration: float = 30.0  # m/s^2 a re-planned rest-to-rest move may peak at (bounds a late cut)
 
 
 class SwingGenerator:

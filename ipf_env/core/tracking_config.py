@@ -97,7 +97,7 @@ class TrackingConfig(BaseModel):
         0.8, ge=0.0, le=1.0, description="landing: contact: the swing follows the plan's foothold until this "
                                          "fraction of the swing, then keeps it")
     touchdown_velocity: float = Field(
-        0.15, ge=0.0, le=1.0, description="landing: contact: downward ankle velocity at the ground, m/s; the "
+        0.3, ge=0.0, le=1.0, description="landing: contact: downward ankle velocity at the ground, m/s; the "
                                           "reference keeps descending at it until contact")
     land_early: float = Field(
         0.02, ge=0.0, le=0.1, description="landing: contact: the ankle reaches the ground this long before the "
@@ -105,7 +105,7 @@ class TrackingConfig(BaseModel):
     max_depth: float = Field(
         0.02, ge=0.0, le=0.05, description="landing: contact: how far below the ground the reference descends, m")
     swing_max_acceleration: float = Field(
-        80.0, gt=0.0, le=500.0, description="landing: contact: m/s^2 a re-planned move may peak at: a late re-timing or "
+        30.0, gt=0.0, le=500.0, description="landing: contact: m/s^2 a re-planned move may peak at: a late re-timing or "
                                             "foothold change lands later rather than faster")
     weight_shift_duration: float | None = Field(
         None, ge=0.0, le=5.0,
