@@ -54,14 +54,15 @@ class _TimedMujoco:
         self.calls += 1
 
 
-def _scenario(name: str, tracker: str):
+def _scenario(name: str, tracker: str, landing: str | None = None):
     sc = load_scenario(name)
-    return sc.updated(tracking={**sc.tracking_options(), "controller": tracker})
+    extra = {} if landing is None else {"landing": landing}
+    return sc.updated(tracking={**sc.tracking_options(), "controller": tracker, **extra})
 
 
-def plain_run(name: str, tracker: str) -> dict:
+def plain_run(name: str, tracker: str, landing: str | None = None) -> dict:
     """One closed-loop run without timers: its wall time and real-time factor."""
-    sc = _scenario(name, tracker)
+    sc = _scenario(name, tracker, landing)
     start = time.perf_counter()
     sim = coman_simulation.ComanSimulation(sc, record=False)
     while sim.time < sc.duration - 1e-9 and not sim.fell:
@@ -70,9 +71,9 @@ def plain_run(name: str, tracker: str) -> dict:
     return {"simulated_s": sim.time, "wall_s": wall, "realtime_factor": sim.time / wall, "fell": sim.fell}
 
 
-def measure(name: str, tracker: str) -> dict:
+def measure(name: str, tracker: str, landing: str | None = None) -> dict:
     """One run with timers around the NMPC, the physics and the whole-body QP."""
-    sc = _scenario(name, tracker)
+    sc = _scenario(name, tracker, landing)
     timed = _TimedMujoco()
     coman_simulation.mujoco = timed
     try:
@@ -109,6 +110,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--scenario", default="coman_walk")
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--trackers", default="wbc,servo", help="comma-separated tracking.controller values")
+    parser.add_argument("--landing", choices=["clock", "contact"], help="tracking.landing (default: the scenario's)")
     args = parser.parse_args(argv)
     if args.repeats < 1:
         parser.error(f"--repeats {args.repeats} must be >= 1")
@@ -117,14 +119,14 @@ def main(argv: list[str] | None = None) -> int:
     for tracker in args.trackers.split(","):
         runs, ratios = [], []
         for _ in range(args.repeats):
-            run = plain_run(args.scenario, tracker)
+            run = plain_run(args.scenario, tracker, args.landing)
             wall, simulated, _ = reference.run(seconds=run["wall_s"])
             human.append(simulated / wall)
             runs.append(run)
             ratios.append(run["realtime_factor"] / human[-1])
         best = max(runs, key=lambda r: r["realtime_factor"])
-        rows.append({"scenario": args.scenario, "tracker": tracker, **best,
-                     "first_run_wall_s": runs[0]["wall_s"], **measure(args.scenario, tracker),
+        rows.append({"scenario": args.scenario, "tracker": tracker, "landing": args.landing, **best,
+                     "first_run_wall_s": runs[0]["wall_s"], **measure(args.scenario, tracker, args.landing),
                      "ratio_to_humanoid_v5": statistics.median(ratios), "ratio_range": [min(ratios), max(ratios)]})
     reference.close()
     print(json.dumps(rows + [{"env": "Humanoid-v5", "realtime_factor": max(human),

@@ -2,19 +2,16 @@
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
-
 import numpy as np
 from numba import njit
 
-from nmpc import IPFState
-
-if TYPE_CHECKING:
-    from ipf_env.coman.simulation import ComanSimulation
+from ipf_env.core.tracking_config import TrackingConfig
+from nmpc import IPFState, Plan
 
 
-def estimated_state(sim: ComanSimulation) -> IPFState:
-    """The state the NMPC starts from: the last plan's prediction corrected by the measurement.
+def estimated_state(meas: IPFState, plan: Plan | None, time: float, omega: float, tc: TrackingConfig) -> IPFState:
+    """The state the NMPC starts from: the last plan's prediction (``plan`` at ``time``, s) corrected
+    by the measurement ``meas``; ``omega`` the LIP's natural frequency, 1/s.
 
     ``x = x_pred + K (x_meas - x_pred)``. For small innovations ``K`` is
     ``tracking.state_feedback_gain``: with ``K = 1`` (raw measurement) the robot steps in
@@ -25,15 +22,12 @@ def estimated_state(sim: ComanSimulation) -> IPFState:
     DCM innovation of ``innovation_low`` and ``innovation_high``, so the NMPC sees it at
     once. The authors' code used ``K = 0`` (open loop).
     """
-    meas = sim.measured_state()
-    tc = sim.tracking
     K0 = tc.state_feedback_gain
-    plan = sim.plan
     if plan is None or K0 >= 1.0:
         return meas
-    pos, vel, _ = plan.sample(sim.time - plan.time)
+    pos, vel, _ = plan.sample(time - plan.time)
     Ka = K0 if tc.angle_feedback_gain is None else tc.angle_feedback_gain
-    return IPFState(*_corrected(meas.com, meas.com_vel, meas.angles, meas.angle_rates, pos, vel, sim.omega, K0, Ka,
+    return IPFState(*_corrected(meas.com, meas.com_vel, meas.angles, meas.angle_rates, pos, vel, omega, K0, Ka,
                                 tc.innovation_low, tc.innovation_high))
 
 

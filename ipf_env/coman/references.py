@@ -3,19 +3,15 @@ whole-body IK solution and (servo tracker) the feed-forward leg torques (docs/co
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
-
 import numpy as np
 
 from ipf_env.coman.ik import roll_pitch
+from ipf_env.coman.loop import RobotLoop
 from ipf_env.coman.model import OTHER
 from ipf_env.coman.tracking import quintic_step_xy, swing_height
 
-if TYPE_CHECKING:
-    from ipf_env.coman.simulation import ComanSimulation
 
-
-def joint_targets(sim: ComanSimulation, t: float, dt: float) -> np.ndarray:
+def joint_targets(sim: RobotLoop, t: float, dt: float) -> np.ndarray:
     """IK solution for the references at gait time ``t`` (swing foot advanced by ``dt``)."""
     plan = sim.plan
     elapsed = t + sim.shift_ticks * sim.h - plan.time
@@ -53,7 +49,7 @@ def joint_targets(sim: ComanSimulation, t: float, dt: float) -> np.ndarray:
         # the planned ground reaction force m (cdd + g), at the planned CoP, on the stance foot
         k = plan.interval(elapsed)
         F = sim.tracker.mass * (plan.com_acc[k] + np.array([0.0, 0.0, sim.tracker.gravity]))
-        cop = np.array([plan.cop[k, 0], plan.cop[k, 1], sim._support[2]])
+        cop = np.array([plan.cop[k, 0], plan.cop[k, 1], sim.support[2]])
         sim.tracker.feedforward({stance: (F, cop)})
     if tc.torso_feedback > 0.0:
         # on a point contact the ankle is passive: the torso's world angle (the NMPC's flywheel)

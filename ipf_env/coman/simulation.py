@@ -232,10 +232,10 @@ class ComanSimulation:
 
     def estimated_state(self) -> IPFState:
         """The state the NMPC starts from (:func:`ipf_env.coman.estimation.estimated_state`)."""
-        return estimated_state(self)
+        return estimated_state(self.measured_state(), self.plan, self.time, self.omega, self.tracking)
 
     # ------------------------------------------------------------------------------------
-    def _integrate(self, q_prev: np.ndarray, q_next: np.ndarray, n: int, force: np.ndarray) -> None:
+    def integrate(self, q_prev: np.ndarray, q_next: np.ndarray, n: int, force: np.ndarray) -> None:
         """``n`` physics steps with the servo set points ramped linearly to ``q_next``."""
         m, d = self.model, self.data
         tracker = self.tracking_controller
@@ -382,7 +382,7 @@ class ComanSimulation:
             q_next = joint_targets(self, t_next, n * self.h).copy()
             force = force_at(self.pushes, self.time)
             # split the interval at push boundaries so that forces start and stop on time
-            self._integrate(q_prev, q_next, n, force)
+            self.integrate(q_prev, q_next, n, force)
             q_prev = q_next
             if self._ceiling_geoms and self._touches(self._ceiling_geoms):
                 self.ceiling_touches += 1

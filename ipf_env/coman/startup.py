@@ -8,27 +8,22 @@ velocity that puts the DCM on that offset (``tracking.start_moving``).
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
-
 import mujoco
 import numpy as np
 
+from ipf_env.coman.loop import RobotLoop
 from ipf_env.coman.model import OTHER
 from ipf_env.coman.tracking import min_jerk
 from ipf_env.core.pushes import force_at
 from nmpc.gait import periodic_initial_state
 
-if TYPE_CHECKING:
-    from ipf_env.coman.simulation import ComanSimulation
 
-
-
-def weight_shift(sim: ComanSimulation, n_ticks: int) -> None:
+def weight_shift(sim: RobotLoop, n_ticks: int) -> None:
     """Double support: move the CoM from the home posture to the gait's initial DCM at rest."""
     d = sim.data
     cfg = sim.controller.config
     com0 = d.subtree_com[sim.ix.root_body].copy()
-    target, _ = periodic_initial_state(sim.gait, sim.omega, sim._support, cfg.model.com_height)
+    target, _ = periodic_initial_state(sim.gait, sim.omega, sim.support, cfg.model.com_height)
     q_prev = sim.tracker.q_target.copy()
     for k in range(0, n_ticks, sim.ik_ticks):
         s = (k + sim.ik_ticks) / n_ticks
@@ -42,18 +37,18 @@ def weight_shift(sim: ComanSimulation, n_ticks: int) -> None:
             stance: (share * weight, sim.sole_point(stance)),
             OTHER[stance]: ((1.0 - share) * weight, sim.sole_point(OTHER[stance])),
         })
-        sim._integrate(q_prev, q_next, min(sim.ik_ticks, n_ticks - k), force)
+        sim.integrate(q_prev, q_next, min(sim.ik_ticks, n_ticks - k), force)
         q_prev = q_next
         if sim.fell:
             return
 
 
-def start_moving(sim: ComanSimulation) -> None:
+def start_moving(sim: RobotLoop) -> None:
     """Give the robot, as it stands, the CoM velocity ``omega (b0 - c)`` that puts its DCM on the
     gait's initial offset ``b0`` (the stance feet stay still; joint velocities by differencing the IK)."""
     m, d = sim.model, sim.data
     c0 = d.subtree_com[sim.ix.root_body].copy()
-    b0, _ = periodic_initial_state(sim.gait, sim.omega, sim._support, sim.controller.config.model.com_height)
+    b0, _ = periodic_initial_state(sim.gait, sim.omega, sim.support, sim.controller.config.model.com_height)
     v = np.zeros(3)
     v[:2] = sim.omega * (b0[:2] - c0[:2])
     eps = 1e-4

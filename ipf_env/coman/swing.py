@@ -157,7 +157,8 @@ class SwingGenerator:
         t_apex = self.t_lift + prm.rise_fraction * span
         t_descent = t_land - prm.rise_fraction * span
         if self._t_land is None and t < t_descent:
-            t_goal = t_apex if t < t_apex else t_descent
+            # to the apex (then held), no faster than the acceleration bound allows
+            t_goal = max(t_apex if t < t_apex else t_descent, t + self._least_time(abs(top - float(pos[2]))))
             self._z = Quintic.fit(t, max(t_goal - t, 1e-6), float(pos[2]), float(vel[2]), float(acc[2]), top)
             return
         self._t_land = t_land

@@ -16,19 +16,16 @@ branches on which tracker runs.
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Protocol
+from typing import Protocol
 
 import numpy as np
 
+from ipf_env.coman.loop import RobotLoop
 from ipf_env.coman.model import OTHER
 from ipf_env.coman.qp_pieces import actuator_commands
 from ipf_env.coman.wbc import WholeBodyQP
 from ipf_env.core.protocol import ticks
 from nmpc.exceptions import ConfigError
-
-if TYPE_CHECKING:
-    from ipf_env.coman.simulation import ComanSimulation
-
 
 
 class Tracker(Protocol):
@@ -56,7 +53,7 @@ class ServoTracker:
 
     name = "servo"
 
-    def __init__(self, sim: ComanSimulation) -> None:
+    def __init__(self, sim: RobotLoop) -> None:
         self.sim = sim
         self._delta = np.zeros(sim.model.nu)
 
@@ -97,7 +94,7 @@ class QPTracker:
 
     name = "wbc"
 
-    def __init__(self, sim: ComanSimulation) -> None:
+    def __init__(self, sim: RobotLoop) -> None:
         tc = sim.tracking
         if tc.weight_shift_duration != 0.0:
             raise ConfigError("tracking.controller = 'wbc' starts stepping at once: set "
@@ -205,6 +202,6 @@ class QPTracker:
         return {"wbc_failures": self.qp.failures}
 
 
-def make_tracker(sim: ComanSimulation) -> Tracker:
+def make_tracker(sim: RobotLoop) -> Tracker:
     """The tracker named by ``tracking.controller``."""
     return {"servo": ServoTracker, "wbc": QPTracker}[sim.tracking.controller](sim)

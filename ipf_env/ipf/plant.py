@@ -108,6 +108,12 @@ class IPFPlant:
     def switch_support(self, foothold: np.ndarray) -> None:
         self.support = np.array(foothold, float)
 
+    @property
+    def desired_cop(self) -> np.ndarray:
+        """The CoP the plan commands for the next integration step (before the sole's clamp), m."""
+        cmd = self._commands
+        return cmd.cop[min(self._k, cmd.n_steps - 1)]
+
     def step(self, force: np.ndarray, n: int = 1) -> np.ndarray:
         """Advance ``n`` integration steps under a constant external force; returns the last CoP."""
         cmd = self._commands

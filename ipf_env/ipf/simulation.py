@@ -173,8 +173,7 @@ class IPFSimulation:
                 if tick < pt < nxt:
                     nxt = pt
             force = force_at(self.pushes, tick * self.h)
-            cmd = plant._commands
-            desired = cmd.cop[min(plant._k, cmd.n_steps - 1)]
+            desired = plant.desired_cop
             self.cop = plant.step(force, nxt - tick)
             if swing_speed is not None:  # towards the plan's foothold of the step now running
                 j = min(self.step_index - solved_in, plan.footholds.shape[0] - 1)

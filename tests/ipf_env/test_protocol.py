@@ -101,3 +101,26 @@ def test_configs_import_without_mujoco_or_numba():
             "heavy = sorted(m for m in ('mujoco', 'numba', 'torch') if m in sys.modules)\n"
             "assert not heavy, heavy\n")
     subprocess.run([sys.executable, "-c", code], check=True, cwd=ROOT)
+
+
+def test_no_import_hides_behind_type_checking_and_no_private_access():
+    """The robot's helpers get the closed loop as a protocol (ipf_env.coman.loop): no module imports
+    an ipf_env module under TYPE_CHECKING (a cycle hidden from the import graph), and none reads
+    another object's private attributes (``sim._x``)."""
+    for p in modules("ipf_env"):
+        tree = ast.parse(p.read_text())
+        for node in ast.walk(tree):
+            if isinstance(node, ast.If) and "TYPE_CHECKING" in ast.unparse(node.test):
+                hidden = {m for n in node.body for m in imports_of(n)}
+                assert not {m for m in hidden if m.startswith("ipf_env")}, (p, hidden)
+            if isinstance(node, ast.Attribute) and node.attr.startswith("_") and not node.attr.startswith("__"):
+                owner = ast.unparse(node.value)
+                assert owner in ("self", "cls") or owner.startswith("self."), f"{p}: {owner}.{node.attr}"
+
+
+def imports_of(node) -> set[str]:
+    if isinstance(node, ast.Import):
+        return {a.name for a in node.names}
+    if isinstance(node, ast.ImportFrom) and node.module:
+        return {node.module}
+    return set()
