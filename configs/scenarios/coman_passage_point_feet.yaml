@@ -21,4 +21,7 @@ duration: 14.0
 gait: {step_duration: 0.3, step_length: 0.1, step_width: 0.145, terrain: [[2.0, 0.02]]}
 passages: [{start_x: 0.1, end_x: 1.8, ceiling_z: 0.91, com_height_offset: -0.04}]
 replan_period: 0.05
-tracking: {lift: 0.04, swing_land_fraction: 0.9, settle_fraction: 0.2, physics_timestep: 0.002, wbc: {period: 0.004}}
+# With landing: contact (ComanPush-v1) the 0.3 s swings need a re-planned move's acceleration bound at
+# 80 m/s^2 (the default 30 falls at 1.5 s); landing: clock does not read it.
+tracking: {lift: 0.04, swing_land_fraction: 0.9, settle_fraction: 0.2, physics_timestep: 0.002, wbc: {period: 0.004},
+           swing_max_acceleration: 80.0}

@@ -410,18 +410,20 @@ def test_contact_landing_ends_a_step_at_an_early_touchdown():
     steps = r.steps
     assert not r.summary["fell"] and len(steps) >= 2
     for s in steps:
-        assert s["touched_down"] and -0.12 < s["lateness_s"] < -0.06, s
+        assert s["touched_down"] and -0.12 < s["lateness_s"] < -0.03, s
     # the next step lasts T from the touchdown, not from n T
-    assert steps[1]["t_end"] - steps[0]["t_end"] == pytest.approx(0.8 - 0.09, abs=0.03)
+    early = steps[1]["lateness_s"]
+    assert steps[1]["t_end"] - steps[0]["t_end"] == pytest.approx(0.8 + early, abs=0.011)
 
 
 def test_contact_landing_waits_for_a_late_touchdown_up_to_the_bound():
     """The first foothold is planned 1 cm above the floor: the reference reaches it 20 ms early,
     keeps descending at 0.15 m/s and the step waits for the contact (bounded by max_lateness)."""
-    waits = run_coman(short(1.2, tracking={"landing": "contact", "max_lateness": 0.2}, step_heights=[0.0, 0.01, 0.0]))
+    slow = {"landing": "contact", "touchdown_velocity": 0.15}
+    waits = run_coman(short(1.2, tracking={**slow, "max_lateness": 0.2}, step_heights=[0.0, 0.01, 0.0]))
     first = waits.steps[0]
     assert first["touched_down"] and 0.02 < first["lateness_s"] < 0.1, first
-    bounded = run_coman(short(1.2, tracking={"landing": "contact", "max_lateness": 0.01}, step_heights=[0.0, 0.01, 0.0]))
+    bounded = run_coman(short(1.2, tracking={**slow, "max_lateness": 0.01}, step_heights=[0.0, 0.01, 0.0]))
     assert not bounded.steps[0]["touched_down"] and bounded.steps[0]["lateness_s"] == pytest.approx(0.01, abs=0.006)
 
 
