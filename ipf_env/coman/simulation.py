@@ -50,6 +50,8 @@ FALL_TILT = 0.7  # rad
 FALL_DISTANCE = 0.45  # m
 #: landing: contact: the largest tilt (sine) of a box foot that counts as landed flat
 LANDED_TILT = 0.03
+#: landing: contact: how far the flat stance sole moves (any axis) before the support follows it, m
+SUPPORT_DEADBAND = 0.002
 
 
 def default_scene(scenario: Scenario, point_feet: bool) -> str:
@@ -185,7 +187,7 @@ class ComanSimulation:
         self.ankle_target = {s: d.site_xpos[self.ix.ankle_site[s]].copy() for s in ("L", "R")}
         self.step_index = 0
         self.clock = StepClock(self.step_ticks, self.h, self.controller.config.timing.adaptive, self.gait.step_duration,
-                               follows_touchdown=self.contact_landing)
+                               follows_touchdown=self.contact_landing, grid=self.replan_ticks)
         self.lifted = False  # landing: contact: the swing foot has left the ground this step
         side = self.stance_side(0)
         self._support = self._foot_support(side)
@@ -345,9 +347,13 @@ class ComanSimulation:
                 self._support = np.array([p[0], p[1], self._support[2]])
             elif self.contact_landing and self.landed(side):
                 # box feet: the stance sole where it lies flat (a foot rolling over an edge keeps the
-                # support where it lay: its ankle moves, the ground under it does not)
-                self._support = self._foot_support(side)
-                self.ankle_target[side] = self.data.site_xpos[self.ix.ankle_site[side]].copy()
+                # support where it lay: its ankle moves, the ground under it does not), once it has
+                # moved more than SUPPORT_DEADBAND (a support that changes by tenths of a millimetre
+                # at every solve costs the SQP iterations and the NMPC new structures)
+                sole = self._foot_support(side)
+                if float(np.max(np.abs(sole - self._support))) > SUPPORT_DEADBAND:
+                    self._support = sole
+                    self.ankle_target[side] = self.data.site_xpos[self.ix.ankle_site[side]].copy()
         swing_side = OTHER[side]
         if self.contact_landing and not self.lifted and self.landed(swing_side):
             # the swing foot before lift-off: its target is where it stands (the swing starts there)

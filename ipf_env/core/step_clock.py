@@ -7,8 +7,8 @@ starts when it ends (or, on the robot, when the swing foot touches down) and las
 plan says otherwise. A scheduler (the envs' ``adjust_timing`` action) may also cap the current
 step's duration (:meth:`StepClock.set_cap`). With ``follows_touchdown`` (the robot's
 ``tracking.landing: contact``) fixed timing too keeps each step's start and end in ticks: a step
-starts at the touchdown that ended the one before, and the NMPC is given the step's remaining and
-elapsed time. Times are in physics ticks of the gait clock.
+starts at the touchdown that ended the one before and ends T later, put on the replan grid
+(``grid``), and the NMPC is given the step's remaining and elapsed time. Times are in physics ticks of the gait clock.
 """
 
 from __future__ import annotations
@@ -31,6 +31,7 @@ class StepClock:
     cap_floor: int = 1  # a capped step still lasts this long after the tick the cap applies at
     next_duration: float | None = None  # the latest plan's duration of the next step, s (None: T)
     follows_touchdown: bool = False  # fixed timing: steps start at the touchdowns, not at n T
+    grid: int = 1  # follows_touchdown, fixed timing: a step's planned end is put on this grid of ticks
 
     def __post_init__(self) -> None:
         self.reset()
@@ -92,6 +93,10 @@ class StepClock:
         """The next step starts at ``tick`` with the nominal duration (or the one the last plan gave it)."""
         n = self.step_ticks if self.next_duration is None else self._ticks(self.next_duration)
         self.start, self.end = tick, tick + n
+        if self.follows_touchdown and not self.adaptive and self.grid > 1:
+            # on the replan grid (the nominal duration within half a replan period): the NMPC meets
+            # the remaining times of the fixed gait, not one set per touchdown tick
+            self.end = max(int(round(self.end / self.grid)) * self.grid, tick + self.grid)
         self.next_duration = None
 
     def _ticks(self, seconds: float) -> int:

@@ -8,7 +8,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from ipf_env.coman.simulation import ComanSimulation, run_coman
+from ipf_env.coman.simulation import SUPPORT_DEADBAND, ComanSimulation, run_coman
 from ipf_env.core.pushes import Push
 from ipf_env.core.scenario import load_scenario, parse_scenario
 from nmpc.exceptions import ConfigError
@@ -430,7 +430,7 @@ def test_contact_landing_waits_for_a_late_touchdown_up_to_the_bound():
 def test_contact_landing_puts_the_support_where_a_foot_landed_off_target():
     """A swing tracked loosely (the swing gains 40 / 12 instead of 2500 / 100) lands 8 mm off its
     planned foothold; every NMPC solve on the landed foot gets that sole as measured (ankle xy, sole
-    height) as its support."""
+    height; within the 2 mm it may move before the support follows) as its support."""
     sim = ComanSimulation(_landing(1.2, wbc={"kp_swing": 40.0, "kd_swing": 12.0}))
     solve, seen = sim.controller.solve, []
 
@@ -446,7 +446,7 @@ def test_contact_landing_puts_the_support_where_a_foot_landed_off_target():
     while sim.time < 1.2 and not sim.fell:
         sim.control_step()
     assert not sim.fell and len(seen) >= 2
-    assert max(seen) == 0.0
+    assert max(seen) <= SUPPORT_DEADBAND
     assert sim.steps[0]["landing_error_m"] > 0.005  # it did land off target
 
 
