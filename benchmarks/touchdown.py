@@ -95,7 +95,7 @@ def trace_episode(env_id: str, env_kwargs: dict, push: dict, seed: int, horizon:
         swinging = s.lifted if s.contact_landing else s.phase > s.tracking.hold_fraction
         if s.tick % ik_ticks == 0 and swinging:  # the swing's own reference, from lift-off on
             state["refs"].append(swing_reference())
-        state["end"] = (s.clock.end + s.shift_ticks) * s.h if s.clock.ticked else \
+        state["end"] = s.step_end if s.clock.ticked else \
             s.gait_start + (s.step_index + 1) * s.gait.step_duration
         state["duration"] = s.clock.duration
         state["foothold"] = s.plan.footholds[0, :2].copy()

@@ -29,7 +29,7 @@ def joint_targets(sim: RobotLoop, t: float, dt: float) -> np.ndarray:
                 gen.start(sim.time, sim.data.site_xpos[sim.ix.ankle_site[swing]])
                 sim.lifted = True
             foothold = np.array([target[0], target[1], float(target[2]) + sim.ix.ankle_to_sole])
-            gen.plan(sim.time, (sim.clock.end + sim.shift_ticks) * sim.h, foothold)
+            gen.plan(sim.time, sim.step_end, foothold)
             sim.ankle_target[swing] = gen.sample(sim.time + dt)[0]
     elif phase > tc.hold_fraction:
         swing_T = (1.0 - tc.hold_fraction) * T

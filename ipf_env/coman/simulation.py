@@ -168,6 +168,11 @@ class ComanSimulation:
         return max(self.clock.phase(self.gait_time, self.step_index), 0.0)
 
     @property
+    def step_end(self) -> float:
+        """Simulation time at which the current step is planned to end (the clock's end), s."""
+        return (self.clock.end + self.shift_ticks) * self.h
+
+    @property
     def step_time_remaining(self) -> float:
         """Time left in the current step, s (the latest plan's with adaptive timing)."""
         return self.clock.remaining(self.tick)
@@ -414,7 +419,7 @@ class ComanSimulation:
         """landing: contact: the fraction of the swing elapsed (0 before lift-off)."""
         if not self.lifted:
             return 0.0
-        return self.swing_gen.fraction(self.time, (self.clock.end + self.shift_ticks) * self.h)
+        return self.swing_gen.fraction(self.time, self.step_end)
 
     def swing_may_land(self) -> bool:
         """Whether a contact of the swing foot now counts as its touchdown."""
