@@ -10,6 +10,11 @@ A controller runs with the env kwargs it was trained with (the NMPC, ``adjust_ti
 Writes ``DIR/summary.json`` (max recoverable force per direction and overall with 95 %
 CIs, success rate per cell, the seeds), ``DIR/results.csv`` (one row per episode) and the
 plots ``success_vs_force.png`` and ``max_force_polar.png``.
+
+``--episodes N`` evaluates the fall rate instead, over N episodes drawn from the env's own
+distribution (``env.reset(seed=S + i)``, ``--seed S`` default 1000000, held out from training):
+``fall_rate`` with its Wilson interval and breakdowns in ``DIR/summary.json``
+(:mod:`tuning.episodes`).
 """
 
 from __future__ import annotations
@@ -27,6 +32,7 @@ from nmpc.exceptions import ConfigError
 
 from .cells import CellStore
 from .controllers import merge_controller_kwargs
+from .episodes import HELD_OUT_SEED, evaluate_episodes
 from .executor import add_executor_arguments, make_executor
 from .report import plot_polar, plot_success_vs_force, save_summary, summarize, write_csv
 from .sweep import SweepSpec, parse_forces, sweep_cells
@@ -38,7 +44,10 @@ def add_sweep_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--forces", default="0:300:20", help="LO:HI:STEP in N")
     parser.add_argument("--directions", type=int, default=8)
     parser.add_argument("--phases", type=int, default=4, help="onsets spread over one gait cycle")
-    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--seed", type=int, default=None,
+                        help="sweep: the base seed (default 0); --episodes: the first episode's (default 1000000)")
+    parser.add_argument("--episodes", type=int, default=0,
+                        help="episode mode: the fall rate over this many episodes of the env's distribution")
     parser.add_argument("--onset-base", type=float, default=2.0, help="first push onset on the gait clock (s after the gait starts), then spread over a gait cycle")
     parser.add_argument("--direction-offset", type=float, default=0.0, help="rotate the directions by this, deg")
     parser.add_argument("--full-grid", action="store_true",
@@ -55,7 +64,8 @@ def spec_from_args(args) -> SweepSpec:
         kwargs = json.loads(args.env_kwargs)
     except json.JSONDecodeError as e:
         raise ConfigError(f"--env-kwargs {args.env_kwargs!r} is not JSON: {e}") from e
-    return SweepSpec(args.env, parse_forces(args.forces), args.directions, args.phases, args.seed,
+    seed = 0 if args.seed is None else args.seed
+    return SweepSpec(args.env, parse_forces(args.forces), args.directions, args.phases, seed,
                      base_onset=args.onset_base, env_kwargs=tuple(sorted(kwargs.items())),
                      direction_offset_deg=args.direction_offset)
 
@@ -87,12 +97,41 @@ def evaluate(controller: str, spec: SweepSpec, out: Path, workers: int = 2, prog
     return summary
 
 
+def episode_spec(args, controller: str) -> tuple[str, dict, int, int]:
+    """Episode mode's (env id, env kwargs with the controller's, episodes, first seed)."""
+    if args.episodes < 1:
+        raise ConfigError(f"--episodes {args.episodes} must be >= 1")
+    try:
+        kwargs = json.loads(args.env_kwargs)
+    except json.JSONDecodeError as e:
+        raise ConfigError(f"--env-kwargs {args.env_kwargs!r} is not JSON: {e}") from e
+    kwargs = merge_controller_kwargs(kwargs, controller, args.env)
+    seed = HELD_OUT_SEED if args.seed is None else args.seed
+    return args.env, kwargs, args.episodes, seed
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m tuning.evaluate", description=__doc__.splitlines()[0])
     parser.add_argument("--controller", required=True)
     parser.add_argument("--out", required=True)
     add_sweep_arguments(parser)
     args = parser.parse_args(argv)
+    if args.episodes:
+        try:
+            env_id, kwargs, n, seed = episode_spec(args, args.controller)
+            executor = make_executor(args.executor, args.workers, args.address)
+            try:
+                summary, _ = evaluate_episodes(args.controller, env_id, kwargs, n, seed, Path(args.out), executor,
+                                               not args.quiet)
+            finally:
+                executor.close()
+        except (ConfigError, ValueError) as e:
+            print(f"error: {e}", file=sys.stderr)
+            return 2
+        f = summary["fall_rate"]
+        print(f"{args.controller}: fall rate {f['rate']:.3f} (95% CI {f['ci95'][0]:.3f}-{f['ci95'][1]:.3f}), "
+              f"{f['falls']} of {summary['episodes']} episodes in {summary['wall_time_s']:.0f} s")
+        return 0
     try:
         spec = spec_from_args(args)
         executor = make_executor(args.executor, args.workers, args.address)

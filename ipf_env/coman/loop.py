@@ -26,8 +26,9 @@ __all__ = ["RobotLoop"]
 class RobotLoop(Protocol):
     """The closed loop's state and the two actions its helpers take (see the module docstring)."""
 
-    model: mujoco.MjModel
+    model: mujoco.MjModel  # the simulated robot
     data: mujoco.MjData
+    control_model: mujoco.MjModel  # the controller's (nominal) model
     ix: ComanIndex
     tracking: TrackingConfig
     tracker: WholeBodyTracker  # the whole-body IK and its feed-forward
@@ -67,6 +68,9 @@ class RobotLoop(Protocol):
     def sole_point(self, side: str) -> np.ndarray: ...
 
     def swing_may_land(self) -> bool: ...
+
+    def sensed(self) -> mujoco.MjData:
+        """The controller's view of the robot's state (the simulation's data, or its measurement)."""
 
     def integrate(self, q_prev: np.ndarray, q_next: np.ndarray, n: int, force: np.ndarray) -> None:
         """``n`` physics steps towards the joint targets ``q_next`` under the push ``force``."""

@@ -29,13 +29,16 @@ from tqdm.auto import tqdm
 
 from ipf_env.coman.estimation import estimated_state
 from ipf_env.coman.model import OTHER, ComanIndex, index_model, scene_path
+from ipf_env.coman.perturbation import Perturbation
 from ipf_env.coman.references import joint_targets
+from ipf_env.coman.sensing import Sensing
 from ipf_env.coman.startup import start_moving, weight_shift
 from ipf_env.coman.swing import SwingGenerator, SwingParameters
 from ipf_env.coman.trackers import Tracker, make_tracker
 from ipf_env.coman.tracking import SwingFoot, WholeBodyTracker, roll_pitch
 from ipf_env.core.protocol import ticks
 from ipf_env.core.pushes import Push, force_at
+from ipf_env.core.randomization import Conditions
 from ipf_env.core.results import Recorder, SimulationResult
 from ipf_env.core.scenario import Scenario
 from ipf_env.core.step_clock import StepClock
@@ -68,7 +71,10 @@ class ComanSimulation:
     """The NMPC in closed loop with the MuJoCo COMAN (see module docstring)."""
 
     def __init__(self, scenario: Scenario, controller: NMPC | None = None, record: bool = True,
-                 tracking: TrackingConfig | None = None) -> None:
+                 tracking: TrackingConfig | None = None, randomized: bool = False) -> None:
+        """``randomized``: each :meth:`reset` may take :class:`~ipf_env.core.randomization.Conditions`
+        for the simulated robot, the controller keeping a nominal model and reading a noisy, delayed
+        measurement (:mod:`ipf_env.coman.sensing`); otherwise the controller reads the simulation."""
         self.scenario = scenario
         self.mode = "coman"
         cfg = scenario.nmpc_config()
@@ -116,10 +122,16 @@ class ComanSimulation:
         self.tracker = WholeBodyTracker(self.model, self.ix, self.tracking, self.home_qpos)
         h = self.model.opt.timestep
         self.h = h
+        #: randomized: the controller's nominal model and its measurement, else None
+        self.sensing = Sensing(self.model, h) if randomized else None
+        #: the model the controller computes with (the nominal copy when randomized)
+        self.control_model = self.sensing.model if randomized else self.model
         #: servo set points or whole-body QP torques (``tracking.controller``)
         self.tracking_controller: Tracker = make_tracker(self)
         #: the whole-body QP when it is the tracker, else None
         self.wbc = getattr(self.tracking_controller, "qp", None)
+        self.perturbation = Perturbation(self.model, self.ix) if randomized else None
+        self.conditions = Conditions()
         self.replan_ticks = ticks(scenario.replan_period, self.h, "replan_period")
         self.step_ticks = ticks(self.gait.step_duration, self.h, "gait.step_duration")
         self.ik_ticks = ticks(self.tracking.ik_period, self.h, "tracking.ik_period")
@@ -180,10 +192,19 @@ class ComanSimulation:
     def stance_side(self, step_index: int) -> str:
         return "L" if self.gait.side(step_index) > 0 else "R"
 
-    def reset(self, pushes: Sequence[Push] | None = None) -> None:
+    def reset(self, pushes: Sequence[Push] | None = None, conditions: Conditions | None = None) -> None:
+        """A new episode from the ``home`` keyframe, with ``pushes`` (default the scenario's) and,
+        ``randomized``, the simulated robot under ``conditions`` (default nominal)."""
         m, d = self.model, self.data
+        if conditions is not None and self.perturbation is None:
+            raise ConfigError("conditions need a simulation built with randomized=True")
+        if self.perturbation is not None:
+            self.conditions = conditions or Conditions()
+            self.perturbation.apply(self.conditions, d)
         mujoco.mj_resetDataKeyframe(m, d, self.key)
         mujoco.mj_forward(m, d)
+        if self.sensing is not None:
+            self.sensing.reset(self.conditions, d)
         self.pushes = tuple(self.scenario.pushes if pushes is None else pushes)
         self.controller.reset()
         self.tracker.q_target[:] = self.home_qpos
@@ -223,8 +244,15 @@ class ComanSimulation:
         s = d.site_xpos[self.ix.sole_site[side]]
         return np.array([a[0], a[1], s[2]])
 
+    def sensed(self) -> mujoco.MjData:
+        """The controller's view of the robot: the simulation's data, or when randomized the mirror of
+        its noisy, delayed measurement on the nominal model (:class:`~ipf_env.coman.sensing.Sensing`)."""
+        if self.sensing is None:
+            return self.data
+        return self.sensing.measure(self.data)
+
     def measured_state(self) -> IPFState:
-        m, d = self.model, self.data
+        m, d = self.control_model, self.sensed()
         root = self.ix.root_body
         mujoco.mj_subtreeVel(m, d)
         R = d.xmat[self.ix.torso_body].reshape(3, 3)
@@ -254,12 +282,15 @@ class ComanSimulation:
         record = self.recording and self.plan is not None
         hooks = record or self.frame_callback is not None
         step1, step2, before_step = mujoco.mj_step1, mujoco.mj_step2, tracker.before_step
+        sense = self.sensing.record if self.sensing is not None and self.sensing.delayed else None
         for _ in range(n):
             # mj_step split around the actuator commands: the tracker sees this state's kinematics
             # and dynamics without a second forward pass (the same step for implicitfast)
             step1(m, d)
             before_step()
             step2(m, d)
+            if sense is not None:
+                sense(d)
             self.tick += 1
             if hooks:
                 if record and self.tick % self.record_ticks == 0 and self.tick >= 0:

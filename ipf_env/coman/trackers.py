@@ -108,7 +108,9 @@ class QPTracker:
         m.actuator_gainprm[:, 0] = 1.0
         m.actuator_biasprm[:, :3] = np.column_stack([np.zeros(m.nu), -self.kp, -self.kd])
         m.actuator_ctrllimited[:] = 0
-        self.qp = WholeBodyQP(m, sim.ix, tc.wbc)
+        # the QP computes with the controller's model (nominal when the simulated robot is randomized)
+        self.qp = WholeBodyQP(sim.control_model, sim.ix, tc.wbc)
+        self._limits = sim.control_model.actuator_forcerange.copy()
         self._measured = tc.wbc.contacts == "measured"
         self.period_ticks = ticks(tc.wbc.period or sim.h, sim.h, "tracking.wbc.period")
         # which foot each geom belongs to, as bits (L 1, R 2): a change of the feet on the ground
@@ -160,7 +162,7 @@ class QPTracker:
         """One QP on the current state (``mj_step1`` has run): the actuator commands until the next
         solve. A failed QP keeps the previous torques, with the feedback holding the current motion."""
         sim = self.sim
-        d = sim.data
+        d = sim.sensed()
         plan = sim.plan
         elapsed = sim.time - plan.time
         pos, vel, acc = plan.sample(elapsed)
@@ -192,7 +194,7 @@ class QPTracker:
             tau, qdd = self._tau.copy(), self._no_qdd
         else:
             qdd = self.qp.last_qdd[self.qp.act_dof]
-        actuator_commands(tau, sim.model.actuator_forcerange, d.qpos, d.qvel, self.qp.act_qpos, self.qp.act_dof,
+        actuator_commands(tau, self._limits, d.qpos, d.qvel, self.qp.act_qpos, self.qp.act_dof,
                           qdd, self.kp, self.kd, self._tick_times, self._tau, self._ctrl)
 
     def contact_point(self, side: str) -> np.ndarray | None:

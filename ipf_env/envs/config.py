@@ -11,6 +11,7 @@ from pydantic import BaseModel, ConfigDict, Field, field_validator, model_valida
 
 from ipf_env.core.plant_config import PlantConfig
 from ipf_env.core.pushes import Push
+from ipf_env.core.randomization import RandomizeConfig
 from ipf_env.core.scenario import DEFAULT_REPLAN_PERIOD, Scenario, deep_merge, load_scenario
 from ipf_env.core.tracking_config import TrackingConfig
 from nmpc.config import WEIGHT_NAMES, validate
@@ -55,6 +56,9 @@ class PushEnvConfig(BaseModel):
         (1.5, 3.5), description="push onset range (simulation clock; COMAN's QP and the IPF plants start stepping at 0), s")
     push_duration_range: tuple[float, float] = Field((0.1, 0.1), description="push duration range, s")
     pushes: tuple[Push, ...] | None = Field(None, description="fixed pushes; replaces the random draw")
+    randomize: RandomizeConfig | None = Field(
+        None, description="ComanPush: randomised conditions per episode (RandomizeConfig; the controller not told), "
+                          "e.g. {} for ComanVersatile-v0's ranges; None: the nominal robot")
     alive_bonus: float = Field(1.0, ge=0.0, description="reward per step standing")
     velocity_weight: float = Field(0.5, ge=0.0, description="reward -this x |v_xy - v_ref|^2, (m/s)^-2")
     upright_weight: float = Field(1.0, ge=0.0, description="reward -this x (roll^2 + pitch^2), rad^-2")
@@ -96,6 +100,9 @@ class PushEnvConfig(BaseModel):
         if self.plant == "coman" and self.plant_options != PlantConfig():
             raise ValueError(f"plant_options = {self.plant_options.model_dump(exclude_defaults=True)} are the reduced "
                              "plant's; plant 'coman' takes tracking options instead")
+        if self.plant != "coman" and self.randomize is not None:
+            raise ValueError(f"randomize = {self.randomize.model_dump()} randomises the robot; plant {self.plant!r} "
+                             "has none (use plant 'coman')")
         if self.plant != "coman" and self.tracking.model_fields_set:
             raise ValueError(f"tracking = {self.tracking.model_dump(exclude_unset=True)} are the robot's; plant "
                              f"{self.plant!r} takes plant_options instead")

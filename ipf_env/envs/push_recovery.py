@@ -40,13 +40,14 @@ from gymnasium import spaces
 
 from ipf_env.core.protocol import Simulation
 from ipf_env.core.pushes import Push
+from ipf_env.core.randomization import Conditions, draw_conditions
 from ipf_env.core.scenario import deep_merge
 from ipf_env.core.tracking_config import TrackingConfig
 from ipf_env.envs.config import STRATEGY_GROUPS, PushEnvConfig, parse_env_config
 from nmpc.config import WEIGHT_NAMES
 from nmpc.exceptions import ConfigError
 
-__all__ = ["OBS_BOUND", "STRATEGY_GROUPS", "ComanPushEnv", "ComanPushEnvV1", "IPFPushEnv", "PushEnvConfig",
+__all__ = ["OBS_BOUND", "STRATEGY_GROUPS", "ComanPushEnv", "ComanPushEnvV1", "ComanVersatileEnv", "IPFPushEnv", "PushEnvConfig",
            "PushRecoveryEnv", "parse_env_config"]
 
 #: Every observation entry is clipped to this magnitude (finite bounds for the spaces).
@@ -80,6 +81,7 @@ class PushRecoveryEnv(gym.Env):
         self._applied = None
         self._pushes_of, self._pushes_dump = None, []  # _pushes_info
         self._fall_reported = False
+        self._conditions: dict | None = None  # randomize: the episode's draw (info["conditions"])
         self._v_ref = np.array([self.sim.gait.step_length / self.sim.gait.step_duration, 0.0])
 
     # -- to be provided by subclasses ------------------------------------------------------
@@ -103,24 +105,52 @@ class PushRecoveryEnv(gym.Env):
         return self._base_weights.scaled_by(factors)
 
     def draw_pushes(self) -> tuple[Push, ...]:
-        """The episode's pushes: the fixed list, or one push drawn from ``self.np_random``."""
+        """The episode's pushes: the fixed list, or drawn from ``self.np_random``: one push, or with
+        ``randomize`` ``push_count`` of them with onsets ``push_spacing`` apart at least."""
         c = self.config
         if c.pushes is not None:
             return tuple(c.pushes)
         rng = self.np_random
+        if c.randomize is None:
+            return (self._draw_push(rng, float(rng.uniform(*c.push_onset_range))),)
+        low, high = c.randomize.push_count
+        n = int(rng.integers(low, high + 1))
+        # n onsets in the onset range, push_spacing apart: sorted uniform draws in the range less the gaps
+        first, last = c.push_onset_range
+        free = max(last - first - (n - 1) * c.randomize.push_spacing, 0.0)
+        onsets = np.sort(rng.uniform(0.0, free, n)) + first + c.randomize.push_spacing * np.arange(n)
+        return tuple(self._draw_push(rng, float(t)) for t in onsets)
+
+    def _draw_push(self, rng: np.random.Generator, onset: float) -> Push:
+        c = self.config
         force = rng.uniform(*c.push_force_range)
         angle = rng.uniform(*c.push_direction_range)
-        onset = rng.uniform(*c.push_onset_range)
         duration = rng.uniform(*c.push_duration_range)
         f = (float(force * math.cos(angle)), float(force * math.sin(angle)), 0.0)
-        return (Push(time=float(onset), duration=float(duration), force=f),)
+        return Push(time=onset, duration=float(duration), force=f)
+
+    def draw_conditions(self) -> Conditions | None:
+        """``randomize``: the episode's conditions, drawn from ``self.np_random``; else None."""
+        if self.config.randomize is None:
+            return None
+        return draw_conditions(self.config.randomize, self.np_random, self.sim.perturbation.n_bodies)
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         super().reset(seed=seed)
         pushes = self.draw_pushes()
+        conditions = self.draw_conditions()
         if options and "pushes" in options:
             pushes = tuple(Push(**p) if isinstance(p, dict) else p for p in options["pushes"])
-        self.sim.reset(pushes)
+        if options and "conditions" in options:
+            if conditions is None:
+                raise ConfigError("options['conditions'] needs an env made with randomize=...")
+            given = options["conditions"]
+            conditions = given if isinstance(given, Conditions) else Conditions(**given)
+        self._conditions = None if conditions is None else conditions.model_dump()
+        if conditions is None:
+            self.sim.reset(pushes)
+        else:
+            self.sim.reset(pushes, conditions)
         self._action = np.zeros(self.action_space.shape[0])
         self._applied = None
         self._apply_action(self._action)
@@ -240,6 +270,8 @@ class PushRecoveryEnv(gym.Env):
             "log_weights": (self._action[:len(self.config.groups)] * self.config.log_range).tolist(),
             "step_duration": float(sim.clock.duration),
         })
+        if self._conditions is not None and (episode_end or self._n_steps == 0):
+            info["conditions"] = dict(self._conditions)
         if episode_end:
             times = self._solve_times or [0.0]
             info["solve_time_ms"] = {"median": float(np.median(times)), "max": float(np.max(times))}
@@ -297,7 +329,7 @@ class ComanPushEnv(PushRecoveryEnv):
 
         if config.plant != "coman":
             raise ConfigError(f"plant = {config.plant!r}; ComanPush runs plant 'coman'")
-        return ComanSimulation(config.scenario(), record=False)
+        return ComanSimulation(config.scenario(), record=False, randomized=config.randomize is not None)
 
     def _render_rgb(self) -> np.ndarray:
         import mujoco
@@ -324,3 +356,23 @@ class ComanPushEnvV1(ComanPushEnv):
     (``tracking.landing = "contact"``; docs/coman.md). Spaces and reward as ``ComanPush-v0``."""
 
     TRACKING_DEFAULTS = {"landing": "contact"}
+
+
+class ComanVersatileEnv(ComanPushEnvV1):
+    """``ComanVersatile-v0``: ``ComanPush-v1`` under randomised conditions the controller is not
+    told of (``randomize``: payload, link masses, friction, torque limits, damping, floor tilt,
+    sensor noise and latency) and one or two pushes of any direction, onset and duration
+    0.05-0.2 s (docs/envs.md, *ComanVersatile-v0*). Spaces and reward as ``ComanPush-v0``."""
+
+    #: the kwargs this id sets, under the ones given
+    VERSATILE_DEFAULTS: dict[str, Any] = {
+        "randomize": {},
+        "push_force_range": (0.0, 120.0),
+        "push_duration_range": (0.05, 0.2),
+        "push_onset_range": (1.0, 5.0),
+    }
+
+    def __init__(self, render_mode: str | None = None, **kwargs: Any) -> None:
+        for key, value in self.VERSATILE_DEFAULTS.items():
+            kwargs.setdefault(key, value)
+        super().__init__(render_mode=render_mode, **kwargs)
