@@ -6,6 +6,10 @@
 Runs ``tuning.evaluate`` for each controller into ``DIR/<controller>/`` (or reuses
 ``--summaries`` of earlier runs) and writes ``DIR/comparison.json``, ``DIR/comparison.md``,
 ``DIR/success_vs_force.png`` and ``DIR/max_force_polar.png``.
+
+``--episodes N [--seed S]``: the fall rates over the same N episodes of the env's distribution
+(:mod:`tuning.episodes`), each controller paired against the first and against the first
+constant (``DIR/comparison.md``, ``DIR/fall_rate.png``).
 """
 
 from __future__ import annotations
@@ -21,7 +25,8 @@ import numpy as np
 
 from nmpc.exceptions import ConfigError
 
-from .evaluate import add_sweep_arguments, evaluate, spec_from_args
+from .episodes import evaluate_episodes, paired, plot_breakdowns
+from .evaluate import add_sweep_arguments, episode_spec, evaluate, spec_from_args
 from .executor import make_executor
 from .report import plot_polar, plot_success_vs_force
 from .sweep import bootstrap_ci
@@ -95,6 +100,57 @@ def table(summaries: list[dict]) -> str:
     return "\n".join(lines) + "\n"
 
 
+def episode_table(summaries: list[dict], rows: list[list[dict]]) -> tuple[str, list[dict]]:
+    """The fall rates, and each controller against the first one and the first constant (paired)."""
+    base = 0
+    const = next((i for i, s in enumerate(summaries) if "constant" in s["controller"]), None)
+    lines = ["| controller | fall rate (95% Wilson) | vs " + summaries[base]["label"] + " (paired 95% CI; ratio; "
+             "McNemar p) | vs " + (summaries[const]["label"] if const is not None else "constant") + " |",
+             "|---|---|---|---|"]
+    pairs = []
+    for i, s in enumerate(summaries):
+        f = s["fall_rate"]
+        cells = []
+        for j in (base, const):
+            if j is None or j == i:
+                cells.append("-")
+                continue
+            p = paired(rows[i], rows[j])
+            pairs.append({"controller": s["label"], "against": summaries[j]["label"], **p})
+            ratio = f"{p['ratio']:.2f}x" if p["ratio"] is not None else "-"
+            cells.append(f"{p['difference']:+.3f} ({p['ci95'][0]:+.3f} to {p['ci95'][1]:+.3f}); {ratio}; "
+                         f"p = {p['mcnemar_p']:.3g}")
+        lines.append(f"| {s['label']} | {f['rate']:.3f} ({f['ci95'][0]:.3f}-{f['ci95'][1]:.3f}) | {cells[0]} | "
+                     f"{cells[1]} |")
+    return "\n".join(lines) + "\n", pairs
+
+
+def compare_episodes(args, out: Path) -> int:
+    """``--episodes``: every controller over the same episodes, then the paired table."""
+    start = time.perf_counter()
+    summaries, rows = [], []
+    executor = make_executor(args.executor, args.workers, args.address)
+    try:
+        for c in args.controllers:
+            env_id, kwargs, n, seed = episode_spec(args, c)
+            s, r = evaluate_episodes(c, env_id, kwargs, n, seed, out / _slug(c), executor, not args.quiet)
+            summaries.append(s)
+            rows.append(r)
+    finally:
+        executor.close()
+    for s in summaries:
+        s["label"] = s["controller"]
+    md, pairs = episode_table(summaries, rows)
+    s0 = summaries[0]
+    header = (f"Episodes: {s0['env']}, seeds {s0['seeds']['first']}-{s0['seeds']['last']} ({s0['episodes']}), the "
+              f"same for every controller; wall time {time.perf_counter() - start:.0f} s.\n\n")
+    (out / "comparison.md").write_text(header + md)
+    (out / "comparison.json").write_text(json.dumps({"summaries": summaries, "paired": pairs}, indent=2))
+    plot_breakdowns(summaries, out / "fall_rate.png")
+    print(header + md)
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m tuning.compare", description=__doc__.splitlines()[0])
     parser.add_argument("--controllers", nargs="+", default=["hand-tuned", "best-constant", "learned"])
@@ -104,6 +160,12 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     out = Path(args.out)
     start = time.perf_counter()
+    if args.episodes:
+        try:
+            return compare_episodes(args, out)
+        except (ConfigError, ValueError) as e:
+            print(f"error: {e}", file=sys.stderr)
+            return 2
     try:
         summaries = [_read_summary(Path(p)) for p in args.summaries]
         if not args.summaries:

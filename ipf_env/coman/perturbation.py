@@ -12,7 +12,8 @@ controller keeps its own nominal copy (:mod:`ipf_env.coman.sensing`). What a dra
 * the actuators' torque limits and the joints' damping by one factor each;
 * the floor's tilt about x and y (the plane rotates about the world origin, near the feet).
 
-``mj_setConst`` then recomputes the model's derived constants (subtree masses, ...).
+``mj_setConst`` then recomputes the model's derived constants (subtree masses, ...); it uses the
+data as scratch, so the caller resets the data after :meth:`Perturbation.apply`.
 """
 
 from __future__ import annotations

@@ -112,7 +112,7 @@ class PushRecoveryEnv(gym.Env):
             return tuple(c.pushes)
         rng = self.np_random
         if c.randomize is None:
-            return (self._draw_push(rng, float(rng.uniform(*c.push_onset_range))),)
+            return (self._draw_push(rng, None),)
         low, high = c.randomize.push_count
         n = int(rng.integers(low, high + 1))
         # n onsets in the onset range, push_spacing apart: sorted uniform draws in the range less the gaps
@@ -121,10 +121,13 @@ class PushRecoveryEnv(gym.Env):
         onsets = np.sort(rng.uniform(0.0, free, n)) + first + c.randomize.push_spacing * np.arange(n)
         return tuple(self._draw_push(rng, float(t)) for t in onsets)
 
-    def _draw_push(self, rng: np.random.Generator, onset: float) -> Push:
+    def _draw_push(self, rng: np.random.Generator, onset: float | None) -> Push:
+        """One push at ``onset`` (None: drawn from the onset range, after the force and direction)."""
         c = self.config
         force = rng.uniform(*c.push_force_range)
         angle = rng.uniform(*c.push_direction_range)
+        if onset is None:
+            onset = float(rng.uniform(*c.push_onset_range))
         duration = rng.uniform(*c.push_duration_range)
         f = (float(force * math.cos(angle)), float(force * math.sin(angle)), 0.0)
         return Push(time=onset, duration=float(duration), force=f)
