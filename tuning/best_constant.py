@@ -55,7 +55,7 @@ def search(env_id: str, env_kwargs: dict, trials: int, episodes: int, seed: int,
 
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     env = gym.make(env_id, **env_kwargs)
-    names = env.unwrapped.config.group_names
+    names = env.unwrapped.config.action_names  # the weight groups, then "timing" with adjust_timing
     dim = env.action_space.shape[0]
     env.close()
     seeds = np.arange(episodes)

@@ -40,7 +40,7 @@ class RandomizeConfig(BaseModel):
                                                                  "uniform in [0, this] rad, any azimuth")
     imu_angle_noise: float = Field(0.005, ge=0.0, le=0.1, description="IMU orientation noise, std per axis, rad")
     imu_rate_noise: float = Field(0.02, ge=0.0, le=1.0, description="IMU angular-rate noise, std per axis, rad/s")
-    encoder_noise: float = Field(2e-4, ge=0.0, le=0.01, description="joint encoder noise, std, rad")
+    encoder_noise: float = Field(4e-4, ge=0.0, le=0.01, description="joint encoder noise, std, rad (12-bit: 2 pi / 4096 / sqrt 12)")
     joint_velocity_noise: float = Field(0.02, ge=0.0, le=1.0, description="joint velocity noise, std, rad/s")
     latency: Span = Field((0.0, 0.002), description="measurement latency, s (a 1 kHz torque loop: 1-2 ms)")
     push_count: tuple[int, int] = Field((1, 2), description="pushes per episode (inclusive range)")

@@ -370,7 +370,7 @@ class ComanVersatileEnv(ComanPushEnvV1):
     #: the kwargs this id sets, under the ones given
     VERSATILE_DEFAULTS: dict[str, Any] = {
         "randomize": {},
-        "push_force_range": (0.0, 120.0),
+        "push_force_range": (0.0, 140.0),
         "push_duration_range": (0.05, 0.2),
         "push_onset_range": (1.0, 5.0),
     }
