@@ -9,6 +9,7 @@ import pytest
 from pydantic import BaseModel
 
 from ipf_env.core.plant_config import PlantConfig
+from ipf_env.core.randomization import RandomizeConfig
 from ipf_env.core.tracking_config import TrackingConfig, WBCConfig
 from ipf_env.envs.config import PushEnvConfig
 
@@ -28,6 +29,7 @@ def table_rows(page: str) -> dict[str, list[str]]:
 
 @pytest.mark.parametrize("model,page", [
     (PushEnvConfig, "envs.md"), (PlantConfig, "envs.md"), (TrackingConfig, "coman.md"), (WBCConfig, "coman.md"),
+    (RandomizeConfig, "versatile.md"),
 ])
 def test_every_option_is_in_a_table_with_its_default(model: type[BaseModel], page: str):
     rows = table_rows(page)

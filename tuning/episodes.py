@@ -38,6 +38,9 @@ BREAKDOWNS = {
     "pushes": (0.5, 1.5, 2.5, 3.5),
 }
 
+#: The response to a push: the actions this long after its onset, s (``push_action``).
+PUSH_WINDOW = 0.5
+
 _ENVS: dict = {}
 
 
@@ -55,13 +58,19 @@ def run_chunk(env_id: str, env_kwargs: dict, controller_spec: str, seeds: list[i
         obs, info = env.reset(seed=int(seed))
         pushes = info["pushes"]
         conditions = info.get("conditions", {})
-        actions = []
+        actions, times = [], []
+        t = float(info.get("time", 0.0))
         while True:
             a = controller.act(obs)
             actions.append(np.asarray(a, float))
+            times.append(t)
             obs, _, term, trunc, info = env.step(a)
+            t = float(info["time"])
             if term or trunc:
                 break
+        # the actions in the half second after each push's onset (the response to it)
+        after = [a for a, t0 in zip(actions, times, strict=True)
+                 if any(p["time"] <= t0 < p["time"] + PUSH_WINDOW for p in pushes)]
         forces = [math.hypot(*p["force"][:2]) for p in pushes]
         tilt = conditions.get("floor_tilt", (0.0, 0.0))
         rows.append({
@@ -71,6 +80,7 @@ def run_chunk(env_id: str, env_kwargs: dict, controller_spec: str, seeds: list[i
             "payload": float(conditions.get("payload", 0.0)), "friction": conditions.get("friction"),
             "floor_tilt_rad": float(math.hypot(*tilt)), "latency_s": float(conditions.get("latency", 0.0)),
             "qp_failures": int(info["qp_failures"]), "mean_action": np.mean(actions, axis=0).tolist(),
+            "push_action": np.mean(after, axis=0).tolist() if after else None,
         })
     return rows
 
@@ -139,12 +149,13 @@ def paired(a: list[dict], b: list[dict], seed: int = 0) -> dict:
 
 
 def write_csv(rows: list[dict], path: Path) -> None:
-    keys = [k for k in rows[0] if k != "mean_action"] + ["mean_action"] if rows else []
+    lists = ("mean_action", "push_action")
+    keys = [k for k in rows[0] if k not in lists] + [k for k in lists if k in rows[0]] if rows else []
     with open(path, "w", newline="") as f:
         w = csv.writer(f)
         w.writerow(keys)
         for r in rows:
-            w.writerow([json.dumps(r[k]) if k == "mean_action" else r[k] for k in keys])
+            w.writerow([json.dumps(r[k]) if k in lists else r[k] for k in keys])
 
 
 def plot_breakdowns(summaries: list[dict], path: Path) -> None:

@@ -60,3 +60,20 @@ def test_episode_evaluation_resumes_and_pairs(tmp_path):
     assert result["paired"][0]["difference"] == 0.0 and (cmp / "fall_rate.png").exists()
     assert not math.isnan(result["summaries"][0]["fall_rate"]["rate"])
     assert np.isfinite(result["summaries"][0]["mean_action"]).all()
+
+
+def test_schedule_recovers_a_known_slope(tmp_path):
+    """An action that is 2 x payload gives a slope of 2 against the payload and its bins' means."""
+    from tuning.cells import ResultStore
+    from tuning.schedule import main as schedule_main
+
+    rng = np.random.default_rng(0)
+    store = ResultStore(tmp_path / "episodes.jsonl", {"kind": "episodes"})
+    for i in range(40):
+        x = float(rng.uniform(-0.1, 0.2))
+        store.add(str(i), {"seed": i, "fell": False, "payload": x, "friction": 0.7, "floor_tilt_rad": 0.0,
+                           "push_impulse_Ns": 5.0, "mean_action": [0.0], "push_action": [2.0 * x]})
+    assert schedule_main(["--episodes", str(tmp_path), "--names", "com", "--out", str(tmp_path / "s")]) == 0
+    dep = json.loads((tmp_path / "s" / "schedule.json").read_text())
+    assert dep["payload"]["com"]["slope_per_unit"] == pytest.approx(2.0)
+    assert (tmp_path / "s" / "schedule.png").exists()

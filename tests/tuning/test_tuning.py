@@ -250,3 +250,15 @@ def test_every_shipped_training_config_is_valid():
             p = Path(cfg.init_policy)
             made_by = p.parts[:2] == ("runs", "tuning") and p.parent.name in names
             assert (ROOT / p).exists() or made_by, (stem, cfg.init_policy)
+
+
+def test_best_constant_searches_the_timing_action_too(tmp_path):
+    """With adjust_timing the constant has one entry per action: the weight groups and the timing."""
+    from tuning.best_constant import main as best_main
+
+    out = tmp_path / "bc"
+    kwargs = '{"nmpc": "finite_feet_timing", "adjust_timing": true, "episode_duration": 1.0}'
+    assert best_main(["--env", "ipf_env/IPFPush-v0", "--env-kwargs", kwargs, "--trials", "2", "--episodes", "2",
+                      "--workers", "1", "--out", str(out)]) == 0
+    saved = json.loads((out / "constant.json").read_text())
+    assert saved["groups"][-1] == "timing" and len(saved["action"]) == len(saved["groups"]) == 6
