@@ -77,3 +77,14 @@ def test_schedule_recovers_a_known_slope(tmp_path):
     dep = json.loads((tmp_path / "s" / "schedule.json").read_text())
     assert dep["payload"]["com"]["slope_per_unit"] == pytest.approx(2.0)
     assert (tmp_path / "s" / "schedule.png").exists()
+
+
+def test_headroom_bins_are_validated():
+    from nmpc.exceptions import ConfigError
+    from tuning.headroom import parse_bins
+
+    assert parse_bins("-0.1:0.05,0.05:0.2") == [(-0.1, 0.05), (0.05, 0.2)]
+    with pytest.raises(ConfigError, match="LO < HI"):
+        parse_bins("0.2:0.1")
+    with pytest.raises(ConfigError, match="LO:HI"):
+        parse_bins("a:b")
