@@ -143,3 +143,22 @@ def test_versatile_env_passes_check_env():
 def test_randomize_is_refused_on_the_reduced_plant():
     with pytest.raises(Exception, match="randomize"):
         gym.make("ipf_env/IPFPush-v0", randomize={})
+
+
+def test_versatile_episode_is_a_function_of_its_seed():
+    """The same reset seed gives the same draw, noise and trajectory; another seed another one."""
+    env = gym.make("ipf_env/ComanVersatile-v0", episode_duration=1.0)
+
+    def rollout(seed):
+        obs, _ = env.reset(seed=seed)
+        out = [obs]
+        while True:
+            obs, _, term, trunc, _ = env.step(np.full(env.action_space.shape, 0.2, np.float32))
+            out.append(obs)
+            if term or trunc:
+                return np.array(out)
+
+    a, b, c = rollout(5), rollout(5), rollout(6)
+    np.testing.assert_array_equal(a, b)
+    assert a.shape != c.shape or not np.array_equal(a, c)
+    env.close()
