@@ -25,7 +25,8 @@ from tuning.controllers import PolicyController, controller_env_kwargs, load_con
 DATA = Path(__file__).with_name("data") / "shipped_actions.json"
 ENVS = ("ipf_env/IPFPush-v0", "ipf_env/IPFPushPointFeet-v0")
 #: (env, kind) of every shipped controller pinned here (ComanPush-v0's best constant: below)
-CASES = [(e, k) for e in ENVS for k in ("best-constant", "learned")] + [("ipf_env/ComanPush-v0", "learned")]
+CASES = [(e, k) for e in ENVS for k in ("best-constant", "learned")] + [("ipf_env/ComanPush-v0", "learned")] + \
+    [("ipf_env/ComanVersatile-v0", k) for k in ("best-constant", "learned")]
 PUSH = {"time": 2.0, "duration": 0.1, "force": [120.0, 60.0, 0.0]}
 
 
@@ -57,9 +58,9 @@ def policy_mean(ctl: PolicyController, obs: np.ndarray) -> np.ndarray:
         return ctl.model.policy.get_distribution(obs_t).distribution.mean.cpu().numpy()
 
 
-def record() -> dict:
+def record(cases=CASES) -> dict:
     out: dict = {}
-    for env_id, kind in CASES:
+    for env_id, kind in cases:
         obs = observations(env_id, kind)
         n = make_env(env_id, kind).action_space.shape[0]
         ctl = load_controller(kind, n, env_id)
@@ -104,8 +105,15 @@ def test_point_feet_learned_policy_is_residual_around_its_offset(pinned):
 
 
 if __name__ == "__main__":
+    # ``python -m tests.tuning.test_shipped_policies [ENV_ID ...]``: record all, or only those envs' entries
+    import sys
+
     DATA.parent.mkdir(exist_ok=True)
-    DATA.write_text(json.dumps(record(), indent=1))
+    only = sys.argv[1:]
+    data = json.loads(DATA.read_text()) if only and DATA.exists() else {}
+    for env_id, entries in record([c for c in CASES if not only or c[0] in only]).items():
+        data.setdefault(env_id, {}).update(entries)
+    DATA.write_text(json.dumps(data, indent=1))
     print(f"wrote {DATA}")
 
 
