@@ -41,13 +41,16 @@ lint: $(STAMP)
 
 # Main job: hand-tuned vs best-constant vs the shipped learned schedulers on short push sweeps
 # (8 directions x 2 onsets, forces by 30 N) of the MuJoCo robot (plus Table II with adaptive step
-# timing) and of the point-feet IPF; tables and plots in runs/compare/<env>/.
+# timing) and of the point-feet IPF, and their fall rates over 60 paired episodes of the randomised
+# robot (ComanVersatile-v0); tables and plots in runs/compare/<env>/.
 run: $(STAMP)
 	$(PY) -m tuning.compare --controllers hand-tuned best-constant learned hand-tuned@nmpc=finite_feet_timing \
 	    --env ipf_env/ComanPush-v0 --forces 0:300:30 --directions 8 --phases 2 --seed 7 --out runs/compare/ComanPush-v0
 	$(PY) -m tuning.compare --controllers hand-tuned best-constant learned \
 	    --env ipf_env/IPFPushPointFeet-v0 \
 	    --forces 0:300:30 --directions 8 --phases 2 --seed 7 --out runs/compare/IPFPushPointFeet-v0
+	$(PY) -m tuning.compare --controllers hand-tuned hand-tuned@nmpc=finite_feet_timing best-constant learned \
+	    --env ipf_env/ComanVersatile-v0 --episodes 60 --out runs/compare/ComanVersatile-v0
 
 # The test suite: lint, then pytest (everything, slow tests included). What CI runs.
 test: lint
