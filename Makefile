@@ -45,7 +45,7 @@ lint: $(STAMP)
 # robot (ComanVersatile-v0); tables and plots in runs/compare/<env>/.
 run: $(STAMP)
 	$(PY) -m tuning.compare --controllers hand-tuned best-constant learned hand-tuned@nmpc=finite_feet_timing \
-	    --env ipf_env/ComanPush-v0 --forces 0:300:30 --directions 8 --phases 2 --seed 7 --out runs/compare/ComanPush-v0
+	    --env ipf_env/ComanPush-v1 --forces 0:300:30 --directions 8 --phases 2 --seed 7 --out runs/compare/ComanPush-v1
 	$(PY) -m tuning.compare --controllers hand-tuned best-constant learned \
 	    --env ipf_env/IPFPushPointFeet-v0 \
 	    --forces 0:300:30 --directions 8 --phases 2 --seed 7 --out runs/compare/IPFPushPointFeet-v0

@@ -26,7 +26,7 @@ DATA = Path(__file__).with_name("data") / "shipped_actions.json"
 ENVS = ("ipf_env/IPFPush-v0", "ipf_env/IPFPushPointFeet-v0")
 #: (env, kind) of every shipped controller pinned here (ComanPush-v0's best constant: below)
 CASES = [(e, k) for e in ENVS for k in ("best-constant", "learned")] + [("ipf_env/ComanPush-v0", "learned")] + \
-    [("ipf_env/ComanVersatile-v0", k) for k in ("best-constant", "learned")]
+    [("ipf_env/ComanVersatile-v0", k) for k in ("best-constant", "learned")] + [("ipf_env/ComanPush-v1", "learned")]
 PUSH = {"time": 2.0, "duration": 0.1, "force": [120.0, 60.0, 0.0]}
 
 
