@@ -110,7 +110,6 @@ class QPTracker:
         m.actuator_ctrllimited[:] = 0
         # the QP computes with the controller's model (nominal when the simulated robot is randomized)
         self.qp = WholeBodyQP(sim.control_model, sim.ix, tc.wbc)
-        self._limits = sim.control_model.actuator_forcerange.copy()
         self._measured = tc.wbc.contacts == "measured"
         self.period_ticks = ticks(tc.wbc.period or sim.h, sim.h, "tracking.wbc.period")
         # which foot each geom belongs to, as bits (L 1, R 2): a change of the feet on the ground
@@ -194,7 +193,7 @@ class QPTracker:
             tau, qdd = self._tau.copy(), self._no_qdd
         else:
             qdd = self.qp.last_qdd[self.qp.act_dof]
-        actuator_commands(tau, self._limits, d.qpos, d.qvel, self.qp.act_qpos, self.qp.act_dof,
+        actuator_commands(tau, self.qp.tau_lim, d.qpos, d.qvel, self.qp.act_qpos, self.qp.act_dof,
                           qdd, self.kp, self.kd, self._tick_times, self._tau, self._ctrl)
 
     def contact_point(self, side: str) -> np.ndarray | None:

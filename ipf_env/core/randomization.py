@@ -84,11 +84,6 @@ class Conditions(BaseModel):
     latency: float = Field(0.0, description="measurement latency, s")
     noise_seed: int = Field(0, description="seed of the episode's sensor noise")
 
-    @property
-    def nominal(self) -> bool:
-        """Whether the draw changes nothing (the controller then reads the simulation directly)."""
-        return self == Conditions(noise_seed=self.noise_seed)
-
 
 def draw_conditions(config: RandomizeConfig, rng: np.random.Generator, n_bodies: int) -> Conditions:
     """One episode's conditions from ``rng`` (the env's generator, seeded at reset)."""

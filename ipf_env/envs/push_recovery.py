@@ -150,7 +150,7 @@ class PushRecoveryEnv(gym.Env):
             given = options["conditions"]
             conditions = given if isinstance(given, Conditions) else Conditions(**given)
         self._conditions = None if conditions is None else conditions.model_dump()
-        if conditions is None:
+        if conditions is None:  # (the reduced plant's reset takes no conditions)
             self.sim.reset(pushes)
         else:
             self.sim.reset(pushes, conditions)
