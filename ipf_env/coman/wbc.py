@@ -265,8 +265,9 @@ class WholeBodyQP:
                 self._swing_list = moved
             vel_ref, acc_ref = self._swing_vel, self._zero3
         use_cop = cop is not None
+        passive = d.qfrc_passive if self.c.damping_compensation == 1.0 else d.qfrc_passive * self.c.damping_compensation
         assemble(qp.P, qp.q, qp.A, qp.lower, qp.upper, layout.T, layout.t, qp.P0, qp.lower0, qp.upper0,
-                 layout.rows_at, self._M, d.qfrc_bias, d.qfrc_passive, d.qpos, d.qvel,
+                 layout.rows_at, self._M, d.qfrc_bias, passive, d.qpos, d.qvel,
                  self._Jf, self._dJf, self._origins, d.geom_xmat, layout.geoms, self.point_feet, self._corners,
                  self._rows, self._rows_dot, n_rows, d.xmat, self._bodies[swing], self._ankle[swing],
                  self._com, self._com_vel,

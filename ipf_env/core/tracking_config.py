@@ -52,6 +52,11 @@ class WBCConfig(BaseModel):
                                            "motion in between; also a solve at each touchdown); None: every physics step")
     joint_feedback: float = Field(
         0.3, ge=0.0, le=2.0, description="gains of that feedback, times the model's servo gains (0: torques held)")
+    damping_compensation: float = Field(
+        1.0, ge=0.0, le=1.0, description="fraction of the model's passive joint forces (its joint damping) the QP's "
+                                         "dynamics cancel; 1: all (a robot whose damping is less than the model's "
+                                         "is then driven with negative damping), 0: none, as TSID and IHMC's "
+                                         "inverse dynamics, which leave the damping to dissipate")
     solver: str = Field("daqp", description="qpsolvers backend")
     contacts: Literal["stance", "measured"] = Field(
         "measured", description="stance: the scheduled stance foot is the one contact; measured: the feet that "

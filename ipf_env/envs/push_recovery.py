@@ -365,7 +365,14 @@ class ComanVersatileEnv(ComanPushEnvV1):
     """``ComanVersatile-v0``: ``ComanPush-v1`` under randomised conditions the controller is not
     told of (``randomize``: payload, link masses, friction, torque limits, damping, floor tilt,
     sensor noise and latency) and one or two pushes of any direction, onset and duration
-    0.05-0.2 s (docs/envs.md, *ComanVersatile-v0*). Spaces and reward as ``ComanPush-v0``."""
+    0.05-0.2 s (docs/envs.md, *ComanVersatile-v0*). Spaces and reward as ``ComanPush-v0``.
+
+    The whole-body QP does not cancel the joint damping (``tracking.wbc.damping_compensation``
+    0, as TSID's and IHMC's inverse dynamics): the robot's damping is one of the things the
+    controller does not know, and cancelling the model's drives a robot with 0.75x of it with
+    negative damping (it falls unpushed; docs/versatile.md)."""
+
+    TRACKING_DEFAULTS = {**ComanPushEnvV1.TRACKING_DEFAULTS, "wbc": {"damping_compensation": 0.0}}
 
     #: the kwargs this id sets, under the ones given
     VERSATILE_DEFAULTS: dict[str, Any] = {

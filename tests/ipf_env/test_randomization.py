@@ -117,6 +117,28 @@ def test_robot_steps_in_place_with_an_unknown_payload(conditions):
     env.close()
 
 
+@pytest.mark.parametrize("compensation, falls", [(1.0, True), (0.0, False)])
+def test_cancelling_the_models_damping_topples_a_less_damped_robot(compensation, falls):
+    # 0.75x the model's joint damping, all else nominal, unpushed: a QP that cancels the model's
+    # damping drives the robot with 0.25x of it negative and it falls within 2 s (traced on
+    # ComanVersatile-v0's low-impulse falls); one that leaves the damping alone steps in place
+    env = gym.make("ipf_env/ComanPush-v1", pushes=(), randomize={}, episode_duration=3.0,
+                   tracking={"wbc": {"damping_compensation": compensation}})
+    env.reset(seed=0, options={"conditions": {"damping": 0.75}})
+    while True:
+        _, _, term, trunc, info = env.step(np.zeros(env.action_space.shape))
+        if term or trunc:
+            break
+    assert info["fallen"] is falls
+    env.close()
+
+
+def test_versatile_env_leaves_the_damping_uncancelled():
+    env = gym.make("ipf_env/ComanVersatile-v0", tracking={"wbc": {"kp_com": 100.0}})
+    assert env.unwrapped.config.tracking.wbc.damping_compensation == 0.0
+    assert gym.make("ipf_env/ComanPush-v1").unwrapped.config.tracking.wbc.damping_compensation == 1.0
+
+
 def test_versatile_env_reports_its_draw_in_info_only():
     env = gym.make("ipf_env/ComanVersatile-v0")
     obs, info = env.reset(seed=11)
