@@ -92,6 +92,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--falls-only", action="store_true", help="only the episodes that fell")
     parser.add_argument("--max-impulse", type=float, default=None, help="only episodes whose largest push is under this, N s")
     parser.add_argument("--env-kwargs", default=None, help="JSON dict over the run's env kwargs")
+    parser.add_argument("--controller", default=None,
+                        help="the controller to rerun (default the run's; a shipped name reads today's file)")
     parser.add_argument("--out", required=True)
     add_executor_arguments(parser)
     args = parser.parse_args(argv)
@@ -106,15 +108,16 @@ def main(argv: list[str] | None = None) -> int:
         seeds = select([entry["value"] for entry in lines[1:]], args.falls_only, args.max_impulse)
         if not seeds:
             raise ConfigError(f"--episodes-from {args.episodes_from!r}: no episode matches the selection")
+        controller = args.controller or job["controller"]
         executor = make_executor(args.executor, args.workers, args.address)
     except (ConfigError, ValueError, KeyError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
     out = Path(args.out)
     store = ResultStore(out / "rows.jsonl", {"kind": "ablation", "source": str(src), "env": job["env"],
-                                             "env_kwargs": env_kwargs, "controller": job["controller"]})
+                                             "env_kwargs": env_kwargs, "controller": controller})
     todo = [s for s in seeds if str(s) not in store.results]
-    chunks = [(job["env"], env_kwargs, job["controller"], todo[i:i + 4]) for i in range(0, len(todo), 4)]
+    chunks = [(job["env"], env_kwargs, controller, todo[i:i + 4]) for i in range(0, len(todo), 4)]
     try:
         for _, rows in executor.run(run_chunk, chunks):
             for s in sorted({r["seed"] for r in rows}):
@@ -122,11 +125,11 @@ def main(argv: list[str] | None = None) -> int:
     finally:
         executor.close()
     rows = [r for s in seeds for r in store.results[str(s)]]
-    result = {"source": str(src), "controller": job["controller"], "env": job["env"], "env_kwargs": env_kwargs,
+    result = {"source": str(src), "controller": controller, "env": job["env"], "env_kwargs": env_kwargs,
               "episodes": len(seeds), "falls_only": args.falls_only, "max_impulse": args.max_impulse,
               "variants": table(rows), "rows": rows}
     (out / "ablation.json").write_text(json.dumps(result, indent=1))
-    lines_md = [f"{job['controller']} on {job['env']}: {len(seeds)} episodes of {src}"
+    lines_md = [f"{controller} on {job['env']}: {len(seeds)} episodes of {src}"
                 f"{' (falls only)' if args.falls_only else ''}"
                 f"{f', largest push under {args.max_impulse:g} N s' if args.max_impulse is not None else ''}.", "",
                 "| nominal | fall rate (95 % Wilson) | falls removed |", "|---|---|---|"]
