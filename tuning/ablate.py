@@ -118,10 +118,14 @@ def main(argv: list[str] | None = None) -> int:
                                              "env_kwargs": env_kwargs, "controller": controller})
     todo = [s for s in seeds if str(s) not in store.results]
     chunks = [(job["env"], env_kwargs, controller, todo[i:i + 4]) for i in range(0, len(todo), 4)]
+    from tqdm.auto import tqdm
+
     try:
-        for _, rows in executor.run(run_chunk, chunks):
-            for s in sorted({r["seed"] for r in rows}):
-                store.add(str(s), [r for r in rows if r["seed"] == s])
+        with tqdm(total=len(seeds), initial=len(seeds) - len(todo), desc="ablation", unit="ep") as bar:
+            for _, rows in executor.run(run_chunk, chunks):
+                for s in sorted({r["seed"] for r in rows}):
+                    store.add(str(s), [r for r in rows if r["seed"] == s])
+                    bar.update(1)
     finally:
         executor.close()
     rows = [r for s in seeds for r in store.results[str(s)]]

@@ -57,6 +57,13 @@ class Sensing:
         self._ring = [(data.qpos.copy(), data.qvel.copy()) for _ in range(n)]
         self._head = 0
 
+    def refill(self, data: mujoco.MjData) -> None:
+        """The ring full of ``data``'s state: a state set without physics steps (the start-up's
+        initial velocity) is what the robot has had all along, not a step change ``latency`` late."""
+        for q, v in self._ring:
+            q[:] = data.qpos
+            v[:] = data.qvel
+
     @property
     def delayed(self) -> bool:
         """Whether the measurement lags (then :meth:`record` must see every physics step)."""

@@ -231,6 +231,8 @@ class ComanSimulation:
         weight_shift(self, self.shift_ticks)
         if self.tracking.start_moving:
             start_moving(self)
+        if self.sensing is not None:  # the measurement's history holds the start-up's state, velocity included
+            self.sensing.refill(d)
 
     def sole_point(self, side: str) -> np.ndarray:
         """The point on the sole under the ankle's IK target."""

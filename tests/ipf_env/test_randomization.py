@@ -101,6 +101,19 @@ def test_measurement_lags_by_the_latency_and_uses_the_nominal_model():
     np.testing.assert_allclose(q[7:], 0.5 * (before[7:] + d.qpos[7:]), atol=1e-12)
 
 
+def test_first_delayed_measurement_is_the_start_up_state():
+    # the start-up sets the robot's initial velocity without a physics step: a latency must not
+    # report the robot at rest to the first plan (that made half the robust constant's falls)
+    env = gym.make("ipf_env/ComanPush-v1", pushes=(), randomize={})
+    env.reset(seed=0, options={"conditions": {"latency": 0.0015}})
+    sim = env.unwrapped.sim
+    assert np.linalg.norm(sim.data.qvel[:2]) > 0.1  # the start-up's CoM velocity
+    sensed = sim.sensed()
+    np.testing.assert_allclose(sensed.qvel, sim.data.qvel, atol=1e-12)
+    np.testing.assert_allclose(sensed.qpos, sim.data.qpos, atol=1e-12)
+    env.close()
+
+
 @pytest.mark.parametrize("conditions", [{"payload": 0.2, "payload_offset": (0.05, 0.05), "friction": 0.4},
                                         {"payload": -0.1, "payload_offset": (-0.05, -0.05), "friction": 0.4}])
 def test_robot_steps_in_place_with_an_unknown_payload(conditions):
