@@ -19,12 +19,10 @@ import json
 import sys
 from pathlib import Path
 
-import gymnasium as gym
-
 from nmpc.exceptions import ConfigError
 
 from .cells import ResultStore
-from .episodes import wilson
+from .episodes import env_and_controller, wilson
 from .executor import add_executor_arguments, make_executor
 
 #: each variant's nominal values, over the drawn conditions
@@ -40,18 +38,9 @@ VARIANTS: dict[str, dict] = {
     "latency": {"latency": 0.0},
 }
 
-_ENVS: dict = {}
-
-
 def run_chunk(env_id: str, env_kwargs: dict, controller_spec: str, seeds: list[int]) -> list[dict]:
     """Every variant of each seed's episode: ``{seed, variant, fell, time}``."""
-    from .controllers import load_controller
-
-    key = (env_id, json.dumps(env_kwargs, sort_keys=True, default=str), controller_spec)
-    if key not in _ENVS:
-        env = gym.make(env_id, **env_kwargs)
-        _ENVS[key] = (env, load_controller(controller_spec, env.action_space.shape[0], env_id))
-    env, controller = _ENVS[key]
+    env, controller = env_and_controller(env_id, env_kwargs, controller_spec)
     rows = []
     for seed in seeds:
         _, info = env.reset(seed=int(seed))

@@ -51,38 +51,46 @@ def score(env_id: str, env_kwargs: dict, action: np.ndarray, seeds: np.ndarray, 
 def search(env_id: str, env_kwargs: dict, trials: int, episodes: int, seed: int, executor, store=None):
     """CMA-ES over the constant action. ``store`` (a ResultStore) keeps every evaluated score: the
     seeded sampler proposes the same actions again on a rerun, which then reuse their scores."""
-    import optuna
-
-    optuna.logging.set_verbosity(optuna.logging.WARNING)
     env = gym.make(env_id, **env_kwargs)
     names = env.unwrapped.config.action_names  # the weight groups, then "timing" with adjust_timing
     dim = env.action_space.shape[0]
     env.close()
     seeds = np.arange(episodes)
-    sampler = optuna.samplers.CmaEsSampler(x0={n: 0.0 for n in names}, sigma0=0.5, seed=seed)
+    best, study, baseline = cma_search(list(names), np.zeros(dim, np.float32), 0.5,
+                                       lambda a: score(env_id, env_kwargs, a, seeds, executor), trials, seed, store)
+    return best, study, baseline, names
+
+
+def cma_search(names: list[str], x0: np.ndarray, sigma0: float, scorer, trials: int, seed: int, store=None):
+    """Optuna's CMA-ES maximising ``scorer(action)`` over actions in [-1, 1]^len(names) from ``x0``
+    (evaluated first, as the baseline). Returns (best action, study, the score of ``x0``)."""
+    import optuna
+    from tqdm.auto import tqdm
+
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    start = {n: float(v) for n, v in zip(names, x0, strict=True)}
+    sampler = optuna.samplers.CmaEsSampler(x0=start, sigma0=sigma0, seed=seed)
     study = optuna.create_study(direction="maximize", sampler=sampler)
+
     def cached_score(a: np.ndarray) -> float:
         key = json.dumps([float(v) for v in a])
         if store is not None and key in store.results:
             return float(store.results[key])
-        value = score(env_id, env_kwargs, a, seeds, executor)
+        value = scorer(a)
         if store is not None:
             store.add(key, value)
         return value
 
-    baseline = cached_score(np.zeros(dim, np.float32))
-    study.enqueue_trial({n: 0.0 for n in names})
+    baseline = cached_score(np.asarray(x0, np.float32))
+    study.enqueue_trial(start)
 
     def objective(trial):
-        a = np.array([trial.suggest_float(n, -1.0, 1.0) for n in names], np.float32)
-        return cached_score(a)
-
-    from tqdm.auto import tqdm
+        return cached_score(np.array([trial.suggest_float(n, -1.0, 1.0) for n in names], np.float32))
 
     with tqdm(total=trials, desc="CMA-ES trials") as bar:
         study.optimize(objective, n_trials=trials, callbacks=[lambda s, t: bar.update(1)])
     best = np.array([study.best_params[n] for n in names], np.float32)
-    return best, study, baseline, names
+    return best, study, baseline
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -55,6 +55,42 @@ class ConstantController:
         return path
 
 
+@dataclass
+class PushWindowController:
+    """An oracle for headroom studies (:mod:`tuning.push_headroom`), not a deployable controller:
+    ``base`` except for ``window`` seconds after each push's onset, where it acts ``recovery``. It
+    knows the onsets from the env's ``info["pushes"]``, which a robot does not sense, so it bounds
+    what a scheduler that detects pushes at once could reach among two-mode schedules."""
+
+    base: np.ndarray
+    recovery: np.ndarray
+    window: float
+    period: float  # the env's replan_period: an action holds this long, s
+    name: str = "push-window"
+
+    def __post_init__(self) -> None:
+        self._onsets: list[float] = []
+        self._time = 0.0
+
+    def see(self, info: dict) -> None:
+        if "pushes" in info:
+            self._onsets = [float(p["time"]) for p in info["pushes"]]
+        self._time = float(info.get("time", 0.0))
+
+    def act(self, obs: np.ndarray) -> np.ndarray:
+        # the action holds for one control period from now: recovery if that overlaps a window
+        t, dt = self._time, self.period
+        return self.recovery if any(t0 - dt < t < t0 + self.window for t0 in self._onsets) else self.base
+
+    def save(self, path: str | Path, **meta) -> Path:
+        path = Path(path)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_text(json.dumps({"kind": "push-window", "name": self.name, "base": self.base.tolist(),
+                                    "recovery": self.recovery.tolist(), "window": self.window,
+                                    "period": self.period, **meta}, indent=2))
+        return path
+
+
 class OffsetAction(gym.ActionWrapper):
     """Residual scheduling: the environment receives ``clip(offset + a, -1, 1)``."""
 
@@ -179,6 +215,13 @@ def load_controller(spec: str, action_dim: int, env_id: str = "ipf_env/IPFPush-v
         if not path.exists():
             raise ConfigError(f"controller file {path} does not exist (train it: python -m tuning.best_constant)")
         data = json.loads(path.read_text())
+        if data.get("kind") == "push-window":
+            parts = {k: np.asarray(data[k], np.float32) for k in ("base", "recovery")}
+            bad = {k: v.shape for k, v in parts.items() if v.shape != (action_dim,)}
+            if bad:
+                raise ConfigError(f"{path}: {bad}, the environment expects ({action_dim},)")
+            return PushWindowController(parts["base"], parts["recovery"], float(data["window"]),
+                                        float(data["period"]), data.get("name", str(path)))
         action = np.asarray(data["action"], np.float32)
         if action.shape != (action_dim,):
             raise ConfigError(f"{path}: action of shape {action.shape}, the environment expects ({action_dim},)")

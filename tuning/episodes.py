@@ -44,18 +44,32 @@ PUSH_WINDOW = 0.5
 _ENVS: dict = {}
 
 
-def run_chunk(env_id: str, env_kwargs: dict, controller_spec: str, seeds: list[int]) -> list[dict]:
-    """The episodes of ``seeds``, one row each: fell, time, what was drawn, the mean action."""
+def env_and_controller(env_id: str, env_kwargs: dict, controller_spec: str):
+    """The env and the controller of a chunk, made once per worker process and reused."""
     from .controllers import load_controller
 
     key = (env_id, json.dumps(env_kwargs, sort_keys=True, default=str), controller_spec)
     if key not in _ENVS:
         env = gym.make(env_id, **env_kwargs)
         _ENVS[key] = (env, load_controller(controller_spec, env.action_space.shape[0], env_id))
-    env, controller = _ENVS[key]
+    return _ENVS[key]
+
+
+def run_chunk(env_id: str, env_kwargs: dict, controller_spec: str, seeds: list[int]) -> list[dict]:
+    """The episodes of ``seeds``, one row each: fell, time, what was drawn, the mean action."""
+    env, controller = env_and_controller(env_id, env_kwargs, controller_spec)
+    return episode_rows(env, controller, seeds)
+
+
+def episode_rows(env: gym.Env, controller, seeds) -> list[dict]:
+    """:func:`run_chunk`'s episodes with a made env and controller. A controller with a ``see``
+    method is shown each step's ``info`` (the reset's first): only oracles use it."""
+    see = getattr(controller, "see", None)
     rows = []
     for seed in seeds:
         obs, info = env.reset(seed=int(seed))
+        if see is not None:
+            see(info)
         pushes = info["pushes"]
         conditions = info.get("conditions", {})
         actions, times = [], []
@@ -66,6 +80,8 @@ def run_chunk(env_id: str, env_kwargs: dict, controller_spec: str, seeds: list[i
             times.append(t)
             obs, _, term, trunc, info = env.step(a)
             t = float(info["time"])
+            if see is not None:
+                see(info)
             if term or trunc:
                 break
         # the actions in the half second after each push's onset (the response to it)

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import json
 
+import gymnasium as gym
+import numpy as np
 import pytest
 
 from tuning import ablate
@@ -46,9 +48,6 @@ def test_ablation_reruns_an_episode_with_its_pushes(tmp_path):
     result = json.loads((tmp_path / "out" / "ablation.json").read_text())
     assert [r["variant"] for r in result["rows"]] == list(ablate.VARIANTS)
     # "full" is the seed's own episode: the same draw, pushes and noise
-    import gymnasium as gym
-    import numpy as np
-
     env = gym.make("ipf_env/ComanVersatile-v0", **kwargs)
     env.reset(seed=7)
     while True:
