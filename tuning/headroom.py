@@ -7,7 +7,7 @@
 For each bin of one randomised quantity (``--context``, a field of
 :class:`~ipf_env.core.randomization.RandomizeConfig` with a range), the CMA-ES of
 :mod:`tuning.best_constant` tunes a constant on the env restricted to that bin (seeds
-0..episodes-1), then the bin's constant and ``--controller`` (the robust constant, tuned over
+0..episodes-1; from Table II, or with ``--start robust`` from the robust constant), then the bin's constant and ``--controller`` (the robust constant, tuned over
 the whole distribution) run the same held-out episodes of the bin (:mod:`tuning.episodes`, seeds
 from 1000000). A constant that knows its context is what a scheduler that infers the context
 could reach at most among constants; the bins' fall rates, weighted by the bins' widths, give
@@ -26,9 +26,9 @@ import numpy as np
 
 from nmpc.exceptions import ConfigError
 
-from .best_constant import search
+from .best_constant import cma_search, score, search
 from .cells import ResultStore
-from .controllers import ConstantController, merge_controller_kwargs
+from .controllers import ConstantController, load_controller, merge_controller_kwargs
 from .episodes import HELD_OUT_SEED, evaluate_episodes, paired
 from .executor import add_executor_arguments, make_executor
 
@@ -53,6 +53,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--trials", type=int, default=16)
     parser.add_argument("--episodes", type=int, default=48, help="CMA-ES episodes per trial")
     parser.add_argument("--eval-episodes", type=int, default=300)
+    parser.add_argument("--start", choices=("zero", "robust"), default="zero",
+                        help="the bins' CMA-ES starts at Table II (zero) or at --controller's constant")
+    parser.add_argument("--sigma", type=float, default=0.3, help="CMA-ES initial step with --start robust")
     parser.add_argument("--seed", type=int, default=HELD_OUT_SEED)
     parser.add_argument("--out", required=True)
     add_executor_arguments(parser)
@@ -63,18 +66,37 @@ def main(argv: list[str] | None = None) -> int:
         base = json.loads(args.env_kwargs)
         robust_kwargs = merge_controller_kwargs(dict(base), args.controller, args.env)
         randomize = dict(base.get("randomize") or {})
+        import gymnasium as gym
+
+        import ipf_env  # noqa: F401  (registers the ids)
+
+        env = gym.make(args.env, **robust_kwargs)
+        names = list(env.unwrapped.config.action_names)
+        robust = load_controller(args.controller, env.action_space.shape[0], args.env)
+        env.close()
+        if args.start == "robust" and not isinstance(robust, ConstantController):
+            raise ConfigError(f"--start robust: --controller {args.controller!r} is not a constant")
+        robust_action = getattr(robust, "action", None)
         executor = make_executor(args.executor, args.workers, args.address)
     except (ConfigError, ValueError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
     results = []
+    train_seeds = np.arange(args.episodes)
     try:
         for lo, hi in bins:
             name = f"{args.context}_{lo:g}_{hi:g}"
             kwargs = {**robust_kwargs, "randomize": {**randomize, args.context: [lo, hi]}}
-            store = ResultStore(out / name / "trials.jsonl", {"env": args.env, "env_kwargs": kwargs,
-                                                              "episodes": args.episodes, "seed": 0})
-            best, study, _, names = search(args.env, kwargs, args.trials, args.episodes, 0, executor, store)
+            identity = {"env": args.env, "env_kwargs": kwargs, "episodes": args.episodes, "seed": 0}
+            if args.start == "robust":
+                identity |= {"start": robust_action.tolist(), "sigma": args.sigma}
+            store = ResultStore(out / name / "trials.jsonl", identity)
+            if args.start == "robust":  # from the robust constant: what knowing the bin adds to it
+                best, study, _ = cma_search(names, robust_action, args.sigma,
+                                            lambda a, kw=kwargs: score(args.env, kw, a, train_seeds, executor),
+                                            args.trials, 0, store)
+            else:
+                best, study, _, _ = search(args.env, kwargs, args.trials, args.episodes, 0, executor, store)
             path = ConstantController(best, f"constant for {name}").save(
                 out / name / "constant.json", env=args.env, env_kwargs={k: v for k, v in kwargs.items()
                                                                         if k != "randomize"},

@@ -12,12 +12,14 @@ episodes (:mod:`tuning.episodes`, seeds from 1000000), compared paired. The sche
 onsets from the env's ``info`` (:class:`~tuning.controllers.PushWindowController`), which no
 robot senses: it bounds a scheduler that detected each push at once. Writes
 ``DIR/push_window.json`` (the schedule, loadable with ``--controller``), ``DIR/push_headroom.json``
-and ``.md``; every CMA-ES trial and episode is kept (a rerun resumes).
+and ``.md``; every CMA-ES trial and episode is kept (a rerun resumes; with more ``--trials`` it
+continues the search, and a new best action gets episodes of its own).
 """
 
 from __future__ import annotations
 
 import argparse
+import hashlib
 import json
 import sys
 import time
@@ -104,8 +106,10 @@ def main(argv: list[str] | None = None) -> int:
         path = oracle.save(out / "push_window.json", env=args.env, env_kwargs=kwargs, groups=names,
                            score=study.best_value, base_score=baseline, trials=args.trials,
                            training_seeds=f"0..{args.episodes - 1}", tuning_time_s=time.perf_counter() - start)
+        # the episodes of this recovery action (a rerun with more trials may find another)
+        tag = hashlib.sha1(json.dumps(best.tolist()).encode()).hexdigest()[:8]
         s_or, r_or = evaluate_episodes(str(path), args.env, kwargs, args.eval_episodes, args.seed,
-                                       out / "push_window", executor)
+                                       out / f"push_window_{tag}", executor)
         s_rob, r_rob = evaluate_episodes(args.controller, args.env, kwargs, args.eval_episodes, args.seed,
                                          out / "robust", executor)
     finally:

@@ -88,3 +88,22 @@ def test_headroom_bins_are_validated():
         parse_bins("0.2:0.1")
     with pytest.raises(ConfigError, match="LO:HI"):
         parse_bins("a:b")
+
+
+def test_headroom_from_the_robust_constant_starts_at_it(tmp_path):
+    """``--start robust``: the first action each bin's CMA-ES scores is the robust constant, and
+    the bin's constant and the robust one run the same held-out episodes."""
+    from tuning.controllers import load_controller
+    from tuning.headroom import main as headroom_main
+
+    out = tmp_path / "h"
+    kwargs = {"nmpc": "finite_feet_timing", "adjust_timing": True, "episode_duration": 1.5}
+    assert headroom_main(["--env", "ipf_env/ComanVersatile-v0", "--env-kwargs", json.dumps(kwargs),
+                          "--context", "payload", "--bins=0.1:0.2", "--start", "robust", "--trials", "1",
+                          "--episodes", "2", "--eval-episodes", "2", "--workers", "1", "--out", str(out)]) == 0
+    robust = load_controller("best-constant", 6, "ipf_env/ComanVersatile-v0").action
+    first = json.loads((out / "payload_0.1_0.2" / "trials.jsonl").read_text().splitlines()[1])["key"]
+    assert np.allclose(json.loads(first), robust)
+    report = json.loads((out / "headroom.json").read_text())
+    assert report["bins"][0]["paired"]["difference"] == pytest.approx(
+        report["bins"][0]["context_constant"]["rate"] - report["bins"][0]["robust"]["rate"])
