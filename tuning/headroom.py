@@ -43,22 +43,45 @@ def parse_bins(text: str) -> list[tuple[float, float]]:
     return bins
 
 
-def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m tuning.headroom", description=__doc__.splitlines()[0])
+def add_headroom_arguments(parser: argparse.ArgumentParser, trials: int, episodes: int, eval_episodes: int) -> None:
+    """The options :mod:`tuning.headroom` and :mod:`tuning.push_headroom` share."""
     parser.add_argument("--env", default="ipf_env/ComanVersatile-v0")
     parser.add_argument("--env-kwargs", default="{}")
-    parser.add_argument("--context", default="payload")
-    parser.add_argument("--bins", required=True)
     parser.add_argument("--controller", default="best-constant", help="the robust constant to compare with")
-    parser.add_argument("--trials", type=int, default=16)
-    parser.add_argument("--episodes", type=int, default=48, help="CMA-ES episodes per trial")
-    parser.add_argument("--eval-episodes", type=int, default=300)
-    parser.add_argument("--start", choices=("zero", "robust"), default="zero",
-                        help="the bins' CMA-ES starts at Table II (zero) or at --controller's constant")
-    parser.add_argument("--sigma", type=float, default=0.3, help="CMA-ES initial step with --start robust")
-    parser.add_argument("--seed", type=int, default=HELD_OUT_SEED)
+    parser.add_argument("--trials", type=int, default=trials)
+    parser.add_argument("--episodes", type=int, default=episodes, help="CMA-ES episodes per trial (seeds 0..)")
+    parser.add_argument("--sigma", type=float, default=0.3, help="CMA-ES initial step from the robust constant")
+    parser.add_argument("--eval-episodes", type=int, default=eval_episodes)
+    parser.add_argument("--seed", type=int, default=HELD_OUT_SEED, help="the first held-out seed")
     parser.add_argument("--out", required=True)
     add_executor_arguments(parser)
+
+
+def robust_constant(env_id: str, env_kwargs: dict, spec: str, need_constant: bool = True):
+    """(the env's action names, its replan period, the action of the constant ``spec``; None for
+    another kind of controller when not ``need_constant``)."""
+    import gymnasium as gym
+
+    import ipf_env  # noqa: F401  (registers the ids)
+
+    env = gym.make(env_id, **env_kwargs)
+    names, period = list(env.unwrapped.config.action_names), env.unwrapped.config.replan_period
+    controller = load_controller(spec, env.action_space.shape[0], env_id)
+    env.close()
+    if not isinstance(controller, ConstantController):
+        if need_constant:
+            raise ConfigError(f"--controller {spec!r}: a constant is needed here (a constant.json or best-constant)")
+        return names, period, None
+    return names, period, np.asarray(controller.action, np.float32)
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m tuning.headroom", description=__doc__.splitlines()[0])
+    add_headroom_arguments(parser, trials=16, episodes=48, eval_episodes=300)
+    parser.add_argument("--context", default="payload")
+    parser.add_argument("--bins", required=True)
+    parser.add_argument("--start", choices=("zero", "robust"), default="zero",
+                        help="the bins' CMA-ES starts at Table II (zero) or at --controller's constant")
     args = parser.parse_args(argv)
     out = Path(args.out)
     try:
@@ -66,17 +89,8 @@ def main(argv: list[str] | None = None) -> int:
         base = json.loads(args.env_kwargs)
         robust_kwargs = merge_controller_kwargs(dict(base), args.controller, args.env)
         randomize = dict(base.get("randomize") or {})
-        import gymnasium as gym
-
-        import ipf_env  # noqa: F401  (registers the ids)
-
-        env = gym.make(args.env, **robust_kwargs)
-        names = list(env.unwrapped.config.action_names)
-        robust = load_controller(args.controller, env.action_space.shape[0], args.env)
-        env.close()
-        if args.start == "robust" and not isinstance(robust, ConstantController):
-            raise ConfigError(f"--start robust: --controller {args.controller!r} is not a constant")
-        robust_action = getattr(robust, "action", None)
+        names, _, robust_action = robust_constant(args.env, robust_kwargs, args.controller,
+                                                  need_constant=args.start == "robust")
         executor = make_executor(args.executor, args.workers, args.address)
     except (ConfigError, ValueError) as e:
         print(f"error: {e}", file=sys.stderr)

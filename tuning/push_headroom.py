@@ -31,9 +31,10 @@ from nmpc.exceptions import ConfigError
 
 from .best_constant import cma_search
 from .cells import ResultStore
-from .controllers import ConstantController, PushWindowController, load_controller, merge_controller_kwargs
-from .episodes import HELD_OUT_SEED, env_and_controller, episode_rows, evaluate_episodes, paired
-from .executor import add_executor_arguments, make_executor
+from .controllers import PushWindowController, merge_controller_kwargs
+from .episodes import env_and_controller, episode_rows, evaluate_episodes, paired
+from .executor import make_executor
+from .headroom import add_headroom_arguments, robust_constant
 
 
 def episode_score(row: dict, duration: float) -> float:
@@ -60,35 +61,15 @@ def score(env_id: str, env_kwargs: dict, base, recovery, window: float, seeds, e
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m tuning.push_headroom", description=__doc__.splitlines()[0])
-    parser.add_argument("--env", default="ipf_env/ComanVersatile-v0")
-    parser.add_argument("--env-kwargs", default="{}")
-    parser.add_argument("--controller", default="best-constant", help="the robust constant: the schedule's base")
+    add_headroom_arguments(parser, trials=24, episodes=96, eval_episodes=1000)
     parser.add_argument("--window", type=float, default=1.0, help="recovery time after each onset, s")
-    parser.add_argument("--trials", type=int, default=24)
-    parser.add_argument("--episodes", type=int, default=96, help="CMA-ES episodes per trial (seeds 0..)")
-    parser.add_argument("--sigma", type=float, default=0.3, help="CMA-ES initial step, in action units")
-    parser.add_argument("--eval-episodes", type=int, default=1000)
-    parser.add_argument("--seed", type=int, default=HELD_OUT_SEED)
-    parser.add_argument("--out", required=True)
-    add_executor_arguments(parser)
     args = parser.parse_args(argv)
     out = Path(args.out)
     try:
         if not args.window > 0.0:
             raise ConfigError(f"--window {args.window}: must be > 0 s")
-        import gymnasium as gym
-
-        import ipf_env  # noqa: F401  (registers the ids)
-
         kwargs = merge_controller_kwargs(json.loads(args.env_kwargs), args.controller, args.env)
-        env = gym.make(args.env, **kwargs)
-        names = list(env.unwrapped.config.action_names)
-        period = env.unwrapped.config.replan_period
-        base_ctrl = load_controller(args.controller, env.action_space.shape[0], args.env)
-        env.close()
-        if not isinstance(base_ctrl, ConstantController):
-            raise ConfigError(f"--controller {args.controller!r}: the schedule's base must be a constant")
-        base = np.asarray(base_ctrl.action, np.float32)
+        names, period, base = robust_constant(args.env, kwargs, args.controller)
         executor = make_executor(args.executor, args.workers, args.address)
     except (ConfigError, ValueError) as e:
         print(f"error: {e}", file=sys.stderr)

@@ -64,3 +64,13 @@ def test_the_cli_tunes_saves_and_compares(tmp_path):
     assert (out / "trials.jsonl").read_text().splitlines() == trials
     assert json.loads((out / "push_headroom.json").read_text())["recovery"] == json.loads(before)["recovery"]
     assert push_headroom_main([*args[:-2], "--window", "0", "--out", str(out)]) == 2
+
+
+def test_the_base_must_be_a_constant():
+    from nmpc.exceptions import ConfigError
+    from tuning.headroom import robust_constant
+
+    with pytest.raises(ConfigError, match="a constant is needed"):
+        robust_constant("ipf_env/IPFPush-v0", {}, "learned")
+    names, period, action = robust_constant("ipf_env/IPFPush-v0", {}, "best-constant")
+    assert len(names) == action.shape[0] and period == pytest.approx(0.05)
