@@ -14,6 +14,7 @@ import argparse
 import json
 import sys
 import time
+import warnings
 from pathlib import Path
 
 import gymnasium as gym
@@ -69,7 +70,9 @@ def cma_search(names: list[str], x0: np.ndarray, sigma0: float, scorer, trials: 
 
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     start = {n: float(v) for n, v in zip(names, x0, strict=True)}
-    sampler = optuna.samplers.CmaEsSampler(x0=start, sigma0=sigma0, seed=seed)
+    with warnings.catch_warnings():  # x0 and sigma0: deprecated in optuna 4.9 (for 6.0), as locked here
+        warnings.simplefilter("ignore", FutureWarning)
+        sampler = optuna.samplers.CmaEsSampler(x0=start, sigma0=sigma0, seed=seed)
     study = optuna.create_study(direction="maximize", sampler=sampler)
 
     def cached_score(a: np.ndarray) -> float:
