@@ -60,7 +60,9 @@ class PushWindowController:
     """An oracle for headroom studies (:mod:`tuning.push_headroom`), not a deployable controller:
     ``base`` except for ``window`` seconds after each push's onset, where it acts ``recovery``. It
     knows the onsets from the env's ``info["pushes"]``, which a robot does not sense, so it bounds
-    what a scheduler that detects pushes at once could reach among two-mode schedules."""
+    what a scheduler that detects pushes at once could reach among two-mode schedules.
+    ``recovery`` of shape (2, n) is one action for sagittal pushes (``|f_x| >= |f_y|``), one for
+    lateral ones; with two windows open, the later push's."""
 
     base: np.ndarray
     recovery: np.ndarray
@@ -69,18 +71,21 @@ class PushWindowController:
     name: str = "push-window"
 
     def __post_init__(self) -> None:
-        self._onsets: list[float] = []
+        self._pushes: list[tuple[float, bool]] = []  # (onset, lateral)
         self._time = 0.0
 
     def see(self, info: dict) -> None:
         if "pushes" in info:
-            self._onsets = [float(p["time"]) for p in info["pushes"]]
+            self._pushes = sorted((float(p["time"]), abs(p["force"][1]) > abs(p["force"][0])) for p in info["pushes"])
         self._time = float(info.get("time", 0.0))
 
     def act(self, obs: np.ndarray) -> np.ndarray:
         # the action holds for one control period from now: recovery if that overlaps a window
         t, dt = self._time, self.period
-        return self.recovery if any(t0 - dt < t < t0 + self.window for t0 in self._onsets) else self.base
+        active = [lateral for t0, lateral in self._pushes if t0 - dt < t < t0 + self.window]
+        if not active:
+            return self.base
+        return self.recovery[int(active[-1])] if self.recovery.ndim == 2 else self.recovery
 
     def save(self, path: str | Path, **meta) -> Path:
         path = Path(path)
@@ -217,9 +222,10 @@ def load_controller(spec: str, action_dim: int, env_id: str = "ipf_env/IPFPush-v
         data = json.loads(path.read_text())
         if data.get("kind") == "push-window":
             parts = {k: np.asarray(data[k], np.float32) for k in ("base", "recovery")}
-            bad = {k: v.shape for k, v in parts.items() if v.shape != (action_dim,)}
+            allowed = {"base": [(action_dim,)], "recovery": [(action_dim,), (2, action_dim)]}
+            bad = {k: v.shape for k, v in parts.items() if v.shape not in allowed[k]}
             if bad:
-                raise ConfigError(f"{path}: {bad}, the environment expects ({action_dim},)")
+                raise ConfigError(f"{path}: shapes {bad}; allowed {allowed}")
             return PushWindowController(parts["base"], parts["recovery"], float(data["window"]),
                                         float(data["period"]), data.get("name", str(path)))
         action = np.asarray(data["action"], np.float32)

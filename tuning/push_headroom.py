@@ -63,6 +63,8 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m tuning.push_headroom", description=__doc__.splitlines()[0])
     add_headroom_arguments(parser, trials=24, episodes=96, eval_episodes=1000)
     parser.add_argument("--window", type=float, default=1.0, help="recovery time after each onset, s")
+    parser.add_argument("--by-direction", action="store_true",
+                        help="one recovery action for sagittal pushes, one for lateral ones")
     args = parser.parse_args(argv)
     out = Path(args.out)
     try:
@@ -75,14 +77,22 @@ def main(argv: list[str] | None = None) -> int:
         print(f"error: {e}", file=sys.stderr)
         return 2
     start = time.perf_counter()
-    store = ResultStore(out / "trials.jsonl", {"env": args.env, "env_kwargs": kwargs, "base": base.tolist(),
-                                               "window": args.window, "episodes": args.episodes, "seed": 0})
+    identity = {"env": args.env, "env_kwargs": kwargs, "base": base.tolist(), "window": args.window,
+                "episodes": args.episodes, "seed": 0}
+    rows = 2 if args.by_direction else 1
+    if args.by_direction:
+        identity["by_direction"] = True
+    store = ResultStore(out / "trials.jsonl", identity)
     seeds = np.arange(args.episodes)
+    search_names = names if rows == 1 else [f"{n}_{k}" for k in ("sagittal", "lateral") for n in names]
+    shape = (len(names),) if rows == 1 else (2, len(names))
     try:
         best, study, baseline = cma_search(
-            names, base, args.sigma,
-            lambda a: score(args.env, kwargs, base.tolist(), a.tolist(), args.window, seeds, executor),
+            search_names, np.tile(base, rows), args.sigma,
+            lambda a: score(args.env, kwargs, base.tolist(), a.reshape(shape).tolist(), args.window, seeds,
+                            executor),
             args.trials, 0, store)
+        best = best.reshape(shape)
         oracle = PushWindowController(base, best, args.window, period, "push-window oracle")
         path = oracle.save(out / "push_window.json", env=args.env, env_kwargs=kwargs, groups=names,
                            score=study.best_value, base_score=baseline, trials=args.trials,
@@ -104,7 +114,9 @@ def main(argv: list[str] | None = None) -> int:
     ratio = s_or["fall_rate"]["rate"] / max(s_rob["fall_rate"]["rate"], 1e-12)
     lines = ["| action | " + " | ".join(names) + " |", "|---|" + "---|" * len(names),
              "| robust constant | " + " | ".join(f"{v:+.2f}" for v in base) + " |",
-             f"| recovery ({args.window:g} s after each onset) | " + " | ".join(f"{v:+.2f}" for v in best) + " |",
+             *(f"| recovery{label} ({args.window:g} s after each onset) | " + " | ".join(f"{v:+.2f}" for v in r) + " |"
+               for label, r in zip([""] if rows == 1 else [", sagittal", ", lateral"], best.reshape(rows, -1),
+                                   strict=True)),
              "", "| schedule | fall rate (95% Wilson) |", "|---|---|"]
     for label, s in (("robust constant", s_rob), ("push-timed recovery (oracle)", s_or)):
         f = s["fall_rate"]

@@ -20,14 +20,25 @@ def test_the_window_opens_one_period_before_the_onset_and_closes_after_it():
     base, rec = np.zeros(2, np.float32), np.ones(2, np.float32)
     c = PushWindowController(base, rec, window=0.3, period=0.05)
     acted = {}
-    c.see({"time": 0.0, "pushes": [{"time": 1.02}]})
+    c.see({"time": 0.0, "pushes": [{"time": 1.02, "force": (50.0, 0.0, 0.0)}]})
     for k in range(40):
         t = round(0.05 * k, 10)
-        c.see({"time": t, "pushes": [{"time": 1.02}]})
+        c.see({"time": t, "pushes": [{"time": 1.02, "force": (50.0, 0.0, 0.0)}]})
         acted[t] = float(c.act(np.zeros(3))[0])
     # the action at 1.00 holds over 1.00-1.05, which the push at 1.02 falls in; the last one
     # starting inside [1.02, 1.32) is at 1.30
     assert [t for t, a in acted.items() if a == 1.0] == pytest.approx([1.0 + 0.05 * i for i in range(7)])
+
+
+def test_by_direction_the_later_push_picks_the_sagittal_or_lateral_recovery():
+    rec = np.array([[1.0], [2.0]], np.float32)
+    c = PushWindowController(np.zeros(1, np.float32), rec, window=0.5, period=0.05)
+    pushes = [{"time": 1.0, "force": (-80.0, 30.0, 0.0)}, {"time": 1.3, "force": (10.0, -90.0, 0.0)}]
+    acted = []
+    for t in (0.9, 1.0, 1.2, 1.3, 1.6, 1.85):
+        c.see({"time": t, "pushes": pushes})
+        acted.append(float(c.act(np.zeros(3))[0]))
+    assert acted == [0.0, 1.0, 1.0, 2.0, 2.0, 0.0]
 
 
 def test_a_recovery_equal_to_the_base_is_the_constant_and_a_window_acts_its_recovery(tmp_path):
@@ -64,6 +75,12 @@ def test_the_cli_tunes_saves_and_compares(tmp_path):
     assert (out / "trials.jsonl").read_text().splitlines() == trials
     assert json.loads((out / "push_headroom.json").read_text())["recovery"] == json.loads(before)["recovery"]
     assert push_headroom_main([*args[:-2], "--window", "0", "--out", str(out)]) == 2
+    both = tmp_path / "both"
+    assert push_headroom_main([*args[:-2], "--by-direction", "--out", str(both)]) == 0
+    report = json.loads((both / "push_headroom.json").read_text())
+    assert np.asarray(report["recovery"]).shape == (2, len(report["base"]))
+    oracle = load_controller(str(both / "push_window.json"), len(report["base"]), "ipf_env/IPFPush-v0")
+    assert oracle.recovery.shape == (2, len(report["base"]))
 
 
 def test_the_base_must_be_a_constant():
