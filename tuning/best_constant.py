@@ -26,6 +26,9 @@ from .cells import ResultStore
 from .controllers import ConstantController, shipped
 from .executor import add_executor_arguments, make_executor
 
+#: CMA-ES's first step from Table II (action 0), in action units.
+SIGMA0 = 0.5
+
 
 def _score_chunk(env_id: str, env_kwargs: dict, action: np.ndarray, seeds: np.ndarray) -> list[float]:
     env = gym.make(env_id, **env_kwargs)
@@ -57,7 +60,7 @@ def search(env_id: str, env_kwargs: dict, trials: int, episodes: int, seed: int,
     dim = env.action_space.shape[0]
     env.close()
     seeds = np.arange(episodes)
-    best, study, baseline = cma_search(list(names), np.zeros(dim, np.float32), 0.5,
+    best, study, baseline = cma_search(list(names), np.zeros(dim, np.float32), SIGMA0,
                                        lambda a: score(env_id, env_kwargs, a, seeds, executor), trials, seed, store)
     return best, study, baseline, names
 

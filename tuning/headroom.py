@@ -7,10 +7,11 @@
 For each bin of one randomised quantity (``--context``, a field of
 :class:`~ipf_env.core.randomization.RandomizeConfig` with a range), the CMA-ES of
 :mod:`tuning.best_constant` tunes a constant on the env restricted to that bin (seeds
-0..episodes-1; from Table II, or with ``--start robust`` from the robust constant), then the bin's constant and ``--controller`` (the robust constant, tuned over
-the whole distribution) run the same held-out episodes of the bin (:mod:`tuning.episodes`, seeds
-from 1000000). A constant that knows its context is what a scheduler that infers the context
-could reach at most among constants; the bins' fall rates, weighted by the bins' widths, give
+0..episodes-1; from Table II, or with ``--start robust`` from the robust constant), then the
+bin's constant and ``--controller`` (the robust constant, tuned over the whole distribution)
+run the same held-out episodes of the bin (:mod:`tuning.episodes`, seeds from 1000000). A
+constant that knows its context is what a scheduler that infers the context could reach at most
+among constants; the bins' fall rates, weighted by the bins' widths, give
 the per-context constant's fall rate over the whole distribution. Writes ``DIR/headroom.json``
 and ``DIR/headroom.md``; every CMA-ES trial and episode is kept (a rerun resumes).
 """
@@ -26,7 +27,7 @@ import numpy as np
 
 from nmpc.exceptions import ConfigError
 
-from .best_constant import cma_search, score, search
+from .best_constant import SIGMA0, cma_search, score
 from .cells import ResultStore
 from .controllers import ConstantController, load_controller, merge_controller_kwargs
 from .episodes import HELD_OUT_SEED, evaluate_episodes, paired
@@ -97,6 +98,8 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     results = []
     train_seeds = np.arange(args.episodes)
+    robust = args.start == "robust"
+    x0, sigma0 = (robust_action, args.sigma) if robust else (np.zeros(len(names), np.float32), SIGMA0)
     try:
         for lo, hi in bins:
             name = f"{args.context}_{lo:g}_{hi:g}"
@@ -105,12 +108,10 @@ def main(argv: list[str] | None = None) -> int:
             if args.start == "robust":
                 identity |= {"start": robust_action.tolist(), "sigma": args.sigma}
             store = ResultStore(out / name / "trials.jsonl", identity)
-            if args.start == "robust":  # from the robust constant: what knowing the bin adds to it
-                best, study, _ = cma_search(names, robust_action, args.sigma,
-                                            lambda a, kw=kwargs: score(args.env, kw, a, train_seeds, executor),
-                                            args.trials, 0, store)
-            else:
-                best, study, _, _ = search(args.env, kwargs, args.trials, args.episodes, 0, executor, store)
+            # from the robust constant: what knowing the bin adds to it; from zero: best_constant.search's
+            best, study, _ = cma_search(names, x0, sigma0,
+                                        lambda a, kw=kwargs: score(args.env, kw, a, train_seeds, executor),
+                                        args.trials, 0, store)
             path = ConstantController(best, f"constant for {name}").save(
                 out / name / "constant.json", env=args.env, env_kwargs={k: v for k, v in kwargs.items()
                                                                         if k != "randomize"},
