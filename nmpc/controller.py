@@ -343,6 +343,8 @@ class NMPC:
             X, state.channels(), lay.n_h, lay.n_f, pred.P_ps, pred.P_pu, pred.P_vs, pred.P_vu, pred.S_ps, pred.S_pu,
             st.e_start, st.E_start, problem.gait_state.support, m.mass, m.gravity, m.inertia_x, m.inertia_y,
             ps, pu, vs, vu, m.omega, problem.H, problem.g)
+        if problem.gait_state.cop_offset is not None:  # the plant's CoP: the model's plus the offset
+            cop = cop + problem.gait_state.cop_offset
         return Plan(
             time=t, step_index=problem.gait_state.step_index, state=state, X=X, layout=lay,
             dt=self.config.horizon.dt, com_pos=pos[:, :3], com_vel=vel[:, :3], com_acc=U[:, :3],

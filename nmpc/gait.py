@@ -169,6 +169,11 @@ class GaitState:
             it (late in its swing); None: the NMPC chooses it.
         min_time_remaining: adaptive timing: the soonest the plant can end the current step, s (its
             swing foot's earliest landing); None: ``timing.min_duration`` alone bounds it.
+        cop_offset: how far the plant's CoP lies from the model's (eq. 1) in each interval of the
+            horizon, for what the model leaves out, m, shape (N_h, 2): a robot's swinging leg, whose
+            angular momentum rate ``Ld`` about the CoM moves the CoP by ``(-Ld_y, Ld_x) / (m g)``.
+            The CoP bounds hold for the model's CoP plus this offset, and the plan's CoP includes it.
+            None: zero.
     """
 
     step_index: int
@@ -182,6 +187,7 @@ class GaitState:
     next_duration: float | None = None
     landing: np.ndarray | None = None
     min_time_remaining: float | None = None
+    cop_offset: np.ndarray | None = None
 
 
 def gait_state(gait: GaitConfig, time_in_gait: float, support: np.ndarray, n_future: int,

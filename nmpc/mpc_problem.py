@@ -371,6 +371,14 @@ def build_problem(config: NMPCConfig, gait: GaitConfig, structure: ProblemStruct
         beta, lay.n_total, fh_ref[:, 0].copy(), fh_ref[:, 1].copy(), w.delta_dx, w.delta_dy,
         structure.lin_state_x, structure.lin_has_state, structure.lin_state_channel, structure.lin_bounds,
         structure.height_rows, structure.e_start, support, cop_x, cop_y, g0)
+    if gs.cop_offset is not None:
+        # the plant's CoP is the model's plus the offset: the bounds hold for both (L = c - d - p_bound
+        # of eq. 17 gains the offset, upper and lower rows alike)
+        offset = np.asarray(gs.cop_offset, dtype=float)
+        if offset.shape != (n_h, 2) or not np.isfinite(offset).all():
+            raise ConfigError(f"gait_state.cop_offset must be finite with shape ({n_h}, 2) (N_h, axes), "
+                              f"got shape {offset.shape}")
+        l0 = l0 + np.concatenate([offset[:, 0], offset[:, 0], offset[:, 1], offset[:, 1]])
     i_sx = rows["step_x"].start
     lo[i_sx] += support[0]  # first foothold relative to the support
     hi[i_sx] += support[0]

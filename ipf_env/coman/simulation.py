@@ -28,6 +28,7 @@ import numpy as np
 from tqdm.auto import tqdm
 
 from ipf_env.coman.estimation import estimated_state
+from ipf_env.coman.leg_momentum import LegMomentum, momentum_map
 from ipf_env.coman.model import OTHER, ComanIndex, index_model, scene_path
 from ipf_env.coman.perturbation import Perturbation
 from ipf_env.coman.references import joint_targets
@@ -147,8 +148,37 @@ class ComanSimulation:
             land_early=tc.land_early, touchdown_velocity=tc.touchdown_velocity, max_depth=tc.max_depth,
             max_acceleration=tc.swing_max_acceleration))
         self.lateness_ticks = int(round(tc.max_lateness / self.h))
+        #: tracking.leg_momentum: the swing leg's predicted reaction, the NMPC's CoP offset, else None
+        self.leg_momentum = self._leg_momentum() if tc.leg_momentum else None
         self.frame_callback = None
         self.reset()
+
+    def _leg_momentum(self) -> LegMomentum:
+        """The NMPC's CoP offset of the swing leg (``tracking.leg_momentum``), on its horizon."""
+        if not self.contact_landing:
+            raise ConfigError("tracking.leg_momentum = True needs tracking.landing = 'contact' (its swing reference "
+                              f"predicts the leg's motion), got landing = {self.tracking.landing!r}")
+        m, ix = self.control_model, self.ix
+        self._leg_body = {s: mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, f"{s}HipMot") for s in ("L", "R")}
+        self._leg_dofs = {s: m.jnt_dofadr[m.actuator_trnid[ix.act_leg[s], 0]] for s in ("L", "R")}
+        mc = self.controller.config.model
+        return LegMomentum(mc.mass, mc.gravity, self.controller.config.horizon.n_samples,
+                           self.controller.config.horizon.dt, self.replan_ticks * self.h)
+
+    def _cop_offset(self, swing_side: str) -> np.ndarray | None:
+        """tracking.leg_momentum: the NMPC's CoP offset of the swing leg's reaction over its horizon (zero
+        before lift-off and after the landing)."""
+        lm = self.leg_momentum
+        if not self.lifted:
+            return np.zeros((lm.n_h, 2))
+        sg = self.swing_gen
+        t_stop = sg.landing_time if sg.landing_time is not None else self.step_end - self.tracking.land_early
+        d = self.data if self.sensing is None else self.sensing.data  # measured this tick (estimated_state)
+        ix = self.ix
+        K = momentum_map(self.control_model, d, self._leg_body[swing_side], self._leg_dofs[swing_side],
+                         ix.ankle_site[swing_side], ix.root_body)
+        rates = lm.rates(sg, self.time, t_stop, K)
+        return lm.cop_offset(rates)
 
     # ------------------------------------------------------------------------------------
     @property
@@ -396,6 +426,7 @@ class ComanSimulation:
         if self.contact_landing and not self.lifted and self.landed(swing_side):
             # the swing foot before lift-off: its target is where it stands (the swing starts there)
             self.ankle_target[swing_side] = self.data.site_xpos[self.ix.ankle_site[swing_side]].copy()
+        state = self.estimated_state()
         gs = self.clock.gait_state(ctl, max(self.gait_time, 0.0), self._support, self.step_index, self.tick)
         if self.clock.adaptive and ctl.config.timing.swing_speed is not None:
             swing = self.data.site_xpos[self.ix.ankle_site[OTHER[side]]]
@@ -405,7 +436,9 @@ class ComanSimulation:
                 gs = dataclasses.replace(gs, landing=self.swing_gen.target[:2].copy())
             if self.clock.adaptive:  # the NMPC plans no step end sooner than the swing can land
                 gs = dataclasses.replace(gs, min_time_remaining=self._earliest_end() - t)
-        plan = ctl.solve(self.estimated_state(), gs, t)
+            if self.leg_momentum is not None:
+                gs = dataclasses.replace(gs, cop_offset=self._cop_offset(swing_side))
+        plan = ctl.solve(state, gs, t)
         self.plan = plan
         self.clock.follow(plan, self.tick)  # adaptive timing: the swing is re-timed to the plan's step end
         if self.contact_landing and self.lifted and self.clock.adaptive:

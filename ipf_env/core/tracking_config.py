@@ -112,6 +112,10 @@ class TrackingConfig(BaseModel):
     swing_max_acceleration: float = Field(
         30.0, gt=0.0, le=500.0, description="landing: contact: m/s^2 a re-planned move may peak at: a late re-timing or "
                                             "foothold change lands later rather than faster")
+    leg_momentum: bool = Field(
+        False, description="landing: contact: the swing leg's angular momentum rate about the CoM, predicted from "
+                           "its swing reference, goes to the NMPC as a CoP offset over its horizon "
+                           "(ipf_env.coman.leg_momentum): the CoP bounds hold for the CoP with the leg's reaction")
     weight_shift_duration: float | None = Field(
         None, ge=0.0, le=5.0,
         description="initial double-support weight shift, s (0: start stepping at once); None: 0 for wbc, 1.2 for servo")

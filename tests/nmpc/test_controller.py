@@ -215,3 +215,38 @@ def test_problem_vectors_follow_the_weights_of_each_call(finite_config, walking_
                 assert np.array_equal(p.g, g[name])
             g[name] = p.g.copy()
     assert not np.array_equal(g["table2"], g["other"])
+
+
+def test_a_cop_offset_moves_the_bounds_and_the_plans_cop(finite_config, walking_gait):
+    """``GaitState.cop_offset``: the plan's CoP is eq. 1 of its own motion plus the offset (a hand
+    computation), and that CoP, not the model's, lies in the soft box widened by the slacks."""
+    import dataclasses
+
+    from nmpc.exceptions import ConfigError
+
+    ctl = NMPC(finite_config, walking_gait)
+    st, support = initial_state(finite_config, walking_gait)
+    gs = ctl.gait_state(0.3, support, 0)
+    n_h = finite_config.horizon.n_samples
+    offset = np.column_stack([np.linspace(0.0, 0.06, n_h), np.full(n_h, -0.03)])
+    plan = ctl.solve(st, dataclasses.replace(gs, cop_offset=offset), 0.3)
+    ctl.reset()
+    plain = ctl.solve(st, gs, 0.3)
+    m = finite_config.model
+    dt = finite_config.horizon.dt
+    u = plan.X[: 5 * n_h].reshape(5, n_h).T
+    c, v = st.com.copy(), st.com_vel.copy()
+    for i in range(n_h):
+        ax, ay, az, ar, ap = u[i]
+        d = plan.cop_support[i]
+        gz = m.gravity + az
+        px = c[0] - (c[2] - d[2]) * ax / gz - m.inertia_y * ap / (m.mass * gz)
+        py = c[1] - (c[2] - d[2]) * ay / gz + m.inertia_x * ar / (m.mass * gz)
+        np.testing.assert_allclose(plan.cop[i], [px + offset[i, 0], py + offset[i, 1]], atol=1e-12)
+        c, v = c + v * dt + 0.5 * u[i, :3] * dt * dt, v + u[i, :3] * dt
+    rel = plan.cop - plan.cop_support[:, :2]
+    assert np.all(rel[:, 0] <= 0.07 + plan.slacks[1] + 1e-6) and np.all(rel[:, 0] >= -0.03 + plan.slacks[0] - 1e-6)
+    assert np.all(rel[:, 1] <= 0.05 + plan.slacks[3] + 1e-6) and np.all(rel[:, 1] >= -0.05 + plan.slacks[2] - 1e-6)
+    assert not np.allclose(plan.X, plain.X)  # the offset changed the plan
+    with pytest.raises(ConfigError, match="cop_offset"):
+        ctl.solve(st, dataclasses.replace(gs, cop_offset=np.zeros((n_h - 1, 2))), 0.3)
