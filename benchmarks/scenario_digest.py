@@ -56,6 +56,9 @@ ROLLOUTS = (
     ("ComanPush-v0+timing", "ipf_env/ComanPush-v0", {"nmpc": "finite_feet_timing", "adjust_timing": True}, 120),
     ("ComanPush-v0+point", "ipf_env/ComanPush-v0", {"feet": "point"}, 60),
     ("ComanPush-v0+servo", "ipf_env/ComanPush-v0", {"tracking": {"controller": "servo"}}, 60),
+    ("ComanPush-v1", "ipf_env/ComanPush-v1", {}, 120),
+    ("ComanPush-v1+timing", "ipf_env/ComanPush-v1", {"nmpc": "finite_feet_timing", "adjust_timing": True}, 120),
+    ("ComanVersatile-v0", "ipf_env/ComanVersatile-v0", {}, 120),
 )
 
 

@@ -361,6 +361,14 @@ class ComanPushEnvV1(ComanPushEnv):
     TRACKING_DEFAULTS = {"landing": "contact"}
 
 
+class ComanPushEnvV2(ComanPushEnvV1):
+    """``ComanPush-v2``: ``ComanPush-v1`` with the whole-body QP's CoP task weighted 300
+    (``tracking.wbc.w_cop``; v1: 1). The realised CoP follows the plan's, and the torso takes the
+    legs' reaction instead of the stance foot (docs/landing.md). Spaces and reward as ``ComanPush-v0``."""
+
+    TRACKING_DEFAULTS = {**ComanPushEnvV1.TRACKING_DEFAULTS, "wbc": {"w_cop": 300.0}}
+
+
 class ComanVersatileEnv(ComanPushEnvV1):
     """``ComanVersatile-v0``: ``ComanPush-v1`` under randomised conditions the controller is not
     told of (``randomize``: payload, link masses, friction, torque limits, damping, floor tilt,
