@@ -362,11 +362,13 @@ class ComanPushEnvV1(ComanPushEnv):
 
 
 class ComanPushEnvV2(ComanPushEnvV1):
-    """``ComanPush-v2``: ``ComanPush-v1`` with the whole-body QP's CoP task weighted 300
-    (``tracking.wbc.w_cop``; v1: 1). The realised CoP follows the plan's, and the torso takes the
-    legs' reaction instead of the stance foot (docs/landing.md). Spaces and reward as ``ComanPush-v0``."""
+    """``ComanPush-v2``: ``ComanPush-v1`` with the swing's foothold frozen at 90 % of the swing
+    (``tracking.freeze_fraction``; v1: 80 %). A push that cuts a step late in its swing used to
+    freeze the foothold in the same solve that cut the step, before the NMPC had moved it; the swing
+    then landed where the uncut step would have (docs/landing.md). Spaces and reward as
+    ``ComanPush-v0``."""
 
-    TRACKING_DEFAULTS = {**ComanPushEnvV1.TRACKING_DEFAULTS, "wbc": {"w_cop": 300.0}}
+    TRACKING_DEFAULTS = {**ComanPushEnvV1.TRACKING_DEFAULTS, "freeze_fraction": 0.9}
 
 
 class ComanVersatileEnv(ComanPushEnvV1):
