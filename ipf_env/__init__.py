@@ -26,8 +26,6 @@ ENV_IDS = {
     "ipf_env/ComanPush-v0": ("ipf_env.envs.push_recovery:ComanPushEnv", {}),
     # steps that land: the swing re-planned, touchdown by contact, the support where the foot is
     "ipf_env/ComanPush-v1": ("ipf_env.envs.push_recovery:ComanPushEnvV1", {}),
-    # ComanPush-v1 with the foothold frozen later in the swing: a cut step lands where the NMPC moved it
-    "ipf_env/ComanPush-v2": ("ipf_env.envs.push_recovery:ComanPushEnvV2", {}),
     # ComanPush-v1 under randomised conditions the controller is not told of, 1-2 pushes
     "ipf_env/ComanVersatile-v0": ("ipf_env.envs.push_recovery:ComanVersatileEnv", {}),
 }

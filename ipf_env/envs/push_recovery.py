@@ -361,16 +361,6 @@ class ComanPushEnvV1(ComanPushEnv):
     TRACKING_DEFAULTS = {"landing": "contact"}
 
 
-class ComanPushEnvV2(ComanPushEnvV1):
-    """``ComanPush-v2``: ``ComanPush-v1`` with the swing's foothold frozen at 90 % of the swing
-    (``tracking.freeze_fraction``; v1: 80 %). A push that cuts a step late in its swing used to
-    freeze the foothold in the same solve that cut the step, before the NMPC had moved it; the swing
-    then landed where the uncut step would have (docs/landing.md). Spaces and reward as
-    ``ComanPush-v0``."""
-
-    TRACKING_DEFAULTS = {**ComanPushEnvV1.TRACKING_DEFAULTS, "freeze_fraction": 0.9}
-
-
 class ComanVersatileEnv(ComanPushEnvV1):
     """``ComanVersatile-v0``: ``ComanPush-v1`` under randomised conditions the controller is not
     told of (``randomize``: payload, link masses, friction, torque limits, damping, floor tilt,

@@ -472,41 +472,14 @@ def test_comanpush_v1_is_v0_with_contact_landing():
     assert np.array_equal(v0, v1_clock) and not np.array_equal(v0, v1)
 
 
-def test_comanpush_v2_is_v1_with_a_later_freeze():
-    """ComanPush-v2 with ``tracking={"freeze_fraction": 0.8}`` is ComanPush-v1, bit for bit; its
-    default freezes the foothold at 0.9 of the swing and lands by contact."""
-    import gymnasium as gym
-
-    def rollout(env_id, **kwargs):
-        env = gym.make(env_id, **kwargs)
-        obs, _ = env.reset(seed=4)
-        out = [obs]
-        rng = np.random.default_rng(4)
-        for _ in range(30):
-            obs, *_ = env.step(rng.uniform(-1, 1, env.action_space.shape).astype(np.float32))
-            out.append(obs)
-        return np.array(out), env.unwrapped.sim.tracking
-
-    v1, _ = rollout("ipf_env/ComanPush-v1")
-    v2_as_v1, _ = rollout("ipf_env/ComanPush-v2", tracking={"freeze_fraction": 0.8})
-    v2, tracking = rollout("ipf_env/ComanPush-v2")
-    assert (tracking.landing, tracking.freeze_fraction) == ("contact", 0.9)
-    assert np.array_equal(v1, v2_as_v1) and not np.array_equal(v1, v2)
-
-
 @pytest.mark.slow
 @pytest.mark.parametrize("name", ["coman_step_in_place", "coman_walk", "coman_push_step_in_place", "coman_stairs",
                                   "coman_passage_point_feet"])
-@pytest.mark.parametrize("version", ["v1", "v2"])
-def test_every_shipped_coman_scenario_passes_with_contact_landing(name, version):
-    """ComanPush-v1's landing (``tracking.landing: contact``), and v2's later freeze with it, on
-    every shipped robot scenario: no fall, every step ended by a touchdown; the point feet stay under
-    the 1 m wide ceiling."""
+def test_every_shipped_coman_scenario_passes_with_contact_landing(name):
+    """ComanPush-v1's landing (``tracking.landing: contact``) on every shipped robot scenario: no
+    fall, every step ended by a touchdown; the point feet stay under the 1 m wide ceiling."""
     sc = load_scenario(name)
-    tracking = {**sc.tracking_options(), "landing": "contact"}
-    if version == "v2":
-        tracking["freeze_fraction"] = 0.9
-    r = run_coman(sc.updated(tracking=tracking))
+    r = run_coman(sc.updated(tracking={**sc.tracking_options(), "landing": "contact"}))
     assert not r.summary["fell"]
     assert all(s["touched_down"] for s in r.steps)
     if sc.passages:
