@@ -9,6 +9,23 @@ from nmpc import NMPC, InvalidStateError, IPFState
 from tests.conftest import initial_state
 
 
+def eq1_cop(plan, state, config) -> np.ndarray:
+    """Eq. 1 written out, on the motion recursed from the plan's inputs with eq. 2 (not the
+    prediction matrices): the CoP of interval i from the state at its start and its input, (N_h, 2)."""
+    m, dt, n_h = config.model, config.horizon.dt, config.horizon.n_samples
+    u = plan.X[: 5 * n_h].reshape(5, n_h).T  # (N_h, 5): cdd_x, cdd_y, cdd_z, thdd_r, thdd_p
+    c, v = state.com.copy(), state.com_vel.copy()
+    out = np.empty((n_h, 2))
+    for i in range(n_h):
+        ax, ay, az, ar, ap = u[i]
+        d = plan.cop_support[i]
+        gz = m.gravity + az
+        out[i] = (c[0] - (c[2] - d[2]) * ax / gz - m.inertia_y * ap / (m.mass * gz),
+                  c[1] - (c[2] - d[2]) * ay / gz + m.inertia_x * ar / (m.mass * gz))
+        c, v = c + v * dt + 0.5 * u[i, :3] * dt * dt, v + u[i, :3] * dt
+    return out
+
+
 def test_nan_state_names_the_field():
     """NaN or inf in the measured state is an InvalidStateError (a ValueError) naming the field."""
     with pytest.raises(InvalidStateError, match="com_vel"):
@@ -31,20 +48,7 @@ def test_plan_contents(finite_config, walking_gait):
     assert plan.dcm_offset.shape == (2,)
     assert plan.qp_status in ("converged", "max_iterations") and not plan.fallback
     assert plan.X.shape == (5 * n_h + 3 * n_f + 4,)
-    # eq. 1 written out, on the motion recursed from the plan's inputs with eq. 2 (not the
-    # prediction matrices): the CoP of interval i from the state at its start and its input
-    m = finite_config.model
-    dt = finite_config.horizon.dt
-    u = plan.X[: 5 * n_h].reshape(5, n_h).T  # (N_h, 5): cdd_x, cdd_y, cdd_z, thdd_r, thdd_p
-    c, v = st.com.copy(), st.com_vel.copy()
-    for i in range(n_h):
-        ax, ay, az, ar, ap = u[i]
-        d = plan.cop_support[i]
-        gz = m.gravity + az
-        px = c[0] - (c[2] - d[2]) * ax / gz - m.inertia_y * ap / (m.mass * gz)
-        py = c[1] - (c[2] - d[2]) * ay / gz + m.inertia_x * ar / (m.mass * gz)
-        np.testing.assert_allclose(plan.cop[i], [px, py], atol=1e-12, err_msg=f"interval {i}")
-        c, v = c + v * dt + 0.5 * u[i, :3] * dt * dt, v + u[i, :3] * dt
+    np.testing.assert_allclose(plan.cop, eq1_cop(plan, st, finite_config), atol=1e-12)
     np.testing.assert_allclose(plan.cop_support[0], support)
     # the planned CoP lies in the soft box widened by the slacks
     rel = plan.cop - plan.cop_support[:, :2]
@@ -232,18 +236,7 @@ def test_a_cop_offset_moves_the_bounds_and_the_plans_cop(finite_config, walking_
     plan = ctl.solve(st, dataclasses.replace(gs, cop_offset=offset), 0.3)
     ctl.reset()
     plain = ctl.solve(st, gs, 0.3)
-    m = finite_config.model
-    dt = finite_config.horizon.dt
-    u = plan.X[: 5 * n_h].reshape(5, n_h).T
-    c, v = st.com.copy(), st.com_vel.copy()
-    for i in range(n_h):
-        ax, ay, az, ar, ap = u[i]
-        d = plan.cop_support[i]
-        gz = m.gravity + az
-        px = c[0] - (c[2] - d[2]) * ax / gz - m.inertia_y * ap / (m.mass * gz)
-        py = c[1] - (c[2] - d[2]) * ay / gz + m.inertia_x * ar / (m.mass * gz)
-        np.testing.assert_allclose(plan.cop[i], [px + offset[i, 0], py + offset[i, 1]], atol=1e-12)
-        c, v = c + v * dt + 0.5 * u[i, :3] * dt * dt, v + u[i, :3] * dt
+    np.testing.assert_allclose(plan.cop, eq1_cop(plan, st, finite_config) + offset, atol=1e-12)
     rel = plan.cop - plan.cop_support[:, :2]
     assert np.all(rel[:, 0] <= 0.07 + plan.slacks[1] + 1e-6) and np.all(rel[:, 0] >= -0.03 + plan.slacks[0] - 1e-6)
     assert np.all(rel[:, 1] <= 0.05 + plan.slacks[3] + 1e-6) and np.all(rel[:, 1] >= -0.05 + plan.slacks[2] - 1e-6)
