@@ -57,6 +57,24 @@ class LegMomentum:
     def __init__(self, mass: float, gravity: float, n_h: int, dt: float, first: float) -> None:
         self.weight = float(mass) * float(gravity)
         self.n_h, self.dt, self.first = int(n_h), float(dt), float(first)
+        self._legs: dict[str, tuple[int, np.ndarray]] = {}
+
+    def for_coman(self, model: mujoco.MjModel, index) -> LegMomentum:
+        """Bind COMAN's legs (their subtree roots ``LHipMot``, ``RHipMot`` and six joints each) in
+        ``model`` (the controller's), for :meth:`offset`."""
+        for s in ("L", "R"):
+            body = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, f"{s}HipMot")
+            self._legs[s] = (body, model.jnt_dofadr[model.actuator_trnid[index.act_leg[s], 0]])
+        self._model, self._index = model, index
+        return self
+
+    def offset(self, swing: SwingGenerator, t: float, t_stop: float, data: mujoco.MjData, side: str) -> np.ndarray:
+        """The CoP offset (N_h, 2) of the swing leg ``side`` on its reference from ``t`` until ``t_stop``,
+        ``K`` at the posture measured in ``data`` (after :meth:`for_coman`)."""
+        body, dofs = self._legs[side]
+        ix = self._index
+        K = momentum_map(self._model, data, body, dofs, ix.ankle_site[side], ix.root_body)
+        return self.cop_offset(self.rates(swing, t, t_stop, K))
 
     def rates(self, swing: SwingGenerator, t: float, t_stop: float, K: np.ndarray) -> np.ndarray:
         """The leg's predicted angular momentum rate about the CoM per horizon interval, (N_h, 3), N m:

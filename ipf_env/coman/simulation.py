@@ -28,7 +28,7 @@ import numpy as np
 from tqdm.auto import tqdm
 
 from ipf_env.coman.estimation import estimated_state
-from ipf_env.coman.leg_momentum import LegMomentum, momentum_map
+from ipf_env.coman.leg_momentum import LegMomentum
 from ipf_env.coman.model import OTHER, ComanIndex, index_model, scene_path
 from ipf_env.coman.perturbation import Perturbation
 from ipf_env.coman.references import joint_targets
@@ -158,27 +158,19 @@ class ComanSimulation:
         if not self.contact_landing:
             raise ConfigError("tracking.leg_momentum = True needs tracking.landing = 'contact' (its swing reference "
                               f"predicts the leg's motion), got landing = {self.tracking.landing!r}")
-        m, ix = self.control_model, self.ix
-        self._leg_body = {s: mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, f"{s}HipMot") for s in ("L", "R")}
-        self._leg_dofs = {s: m.jnt_dofadr[m.actuator_trnid[ix.act_leg[s], 0]] for s in ("L", "R")}
-        mc = self.controller.config.model
-        return LegMomentum(mc.mass, mc.gravity, self.controller.config.horizon.n_samples,
-                           self.controller.config.horizon.dt, self.replan_ticks * self.h)
+        c = self.controller.config
+        return LegMomentum(c.model.mass, c.model.gravity, c.horizon.n_samples, c.horizon.dt,
+                           self.replan_ticks * self.h).for_coman(self.control_model, self.ix)
 
-    def _cop_offset(self, swing_side: str) -> np.ndarray | None:
+    def _cop_offset(self, swing_side: str) -> np.ndarray:
         """tracking.leg_momentum: the NMPC's CoP offset of the swing leg's reaction over its horizon (zero
         before lift-off and after the landing)."""
-        lm = self.leg_momentum
         if not self.lifted:
-            return np.zeros((lm.n_h, 2))
+            return np.zeros((self.leg_momentum.n_h, 2))
         sg = self.swing_gen
         t_stop = sg.landing_time if sg.landing_time is not None else self.step_end - self.tracking.land_early
         d = self.data if self.sensing is None else self.sensing.data  # measured this tick (estimated_state)
-        ix = self.ix
-        K = momentum_map(self.control_model, d, self._leg_body[swing_side], self._leg_dofs[swing_side],
-                         ix.ankle_site[swing_side], ix.root_body)
-        rates = lm.rates(sg, self.time, t_stop, K)
-        return lm.cop_offset(rates)
+        return self.leg_momentum.offset(sg, self.time, t_stop, d, swing_side)
 
     # ------------------------------------------------------------------------------------
     @property

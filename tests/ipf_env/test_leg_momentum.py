@@ -85,3 +85,46 @@ def test_leg_momentum_needs_contact_landing():
     sc = sc.updated(tracking={**sc.tracking_options(), "landing": "clock", "leg_momentum": True})
     with pytest.raises(ConfigError, match="leg_momentum.*landing"):
         ComanSimulation(sc, record=False)
+
+
+def test_the_predicted_reaction_follows_mujocos_while_stepping():
+    """Stepping in place with ``leg_momentum``: the CoP offset predicted at each solve for the next
+    replan period against the one of the swing leg's angular momentum change that MuJoCo measures
+    over it (``mj_angmomMat`` and the subtree velocities, finite-differenced): correlated, at the
+    same scale (measured 2026-12-22: roll 0.79, pitch 0.94 with the map's slopes 1.3 and 1.0)."""
+    from ipf_env.coman.model import OTHER
+    from ipf_env.coman.simulation import ComanSimulation
+    from ipf_env.core.scenario import load_scenario
+
+    sc = load_scenario("coman_step_in_place")
+    sim = ComanSimulation(sc.updated(tracking={**sc.tracking_options(), "landing": "contact", "leg_momentum": True}),
+                          record=False)
+    m, d = sim.model, sim.data
+    A = np.zeros((3, m.nv))
+
+    def leg_momentum(side):
+        b = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, f"{side}HipMot")
+        mujoco.mj_subtreeVel(m, d)
+        mujoco.mj_angmomMat(m, d, A, b)
+        r = d.subtree_com[b] - d.subtree_com[sim.ix.root_body]
+        v = d.subtree_linvel[b] - d.subtree_linvel[sim.ix.root_body]
+        return A @ d.qvel + m.body_subtreemass[b] * np.cross(r, v)
+
+    predicted, measured = [], []
+    while sim.time < 4.0 and not sim.fell:
+        side = OTHER[sim.stance_side(sim.step_index)]
+        lifted, t0, L0 = sim.lifted, sim.time, leg_momentum(side)
+        if lifted:
+            sg = sim.swing_gen
+            t_stop = sg.landing_time if sg.landing_time is not None else sim.step_end - sim.tracking.land_early
+            offset = sim.leg_momentum.offset(sg, sim.time, t_stop, d, side)[0]
+        sim.control_step()
+        if lifted and OTHER[sim.stance_side(sim.step_index)] == side:
+            predicted.append(offset)
+            measured.append(sim.leg_momentum.cop_offset(((leg_momentum(side) - L0) / (sim.time - t0))[None])[0])
+    predicted, measured = np.array(predicted), np.array(measured)
+    assert not sim.fell and len(predicted) > 30
+    for k in range(2):
+        assert np.corrcoef(predicted[:, k], measured[:, k])[0, 1] > 0.7
+        slope = np.dot(predicted[:, k], measured[:, k]) / np.dot(predicted[:, k], predicted[:, k])
+        assert 0.6 < slope < 1.6
