@@ -90,22 +90,22 @@ def main(argv: list[str] | None = None) -> int:
         base = json.loads(args.env_kwargs)
         robust_kwargs = merge_controller_kwargs(dict(base), args.controller, args.env)
         randomize = dict(base.get("randomize") or {})
+        from_robust = args.start == "robust"
         names, _, robust_action = robust_constant(args.env, robust_kwargs, args.controller,
-                                                  need_constant=args.start == "robust")
+                                                  need_constant=from_robust)
         executor = make_executor(args.executor, args.workers, args.address)
     except (ConfigError, ValueError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
     results = []
     train_seeds = np.arange(args.episodes)
-    robust = args.start == "robust"
-    x0, sigma0 = (robust_action, args.sigma) if robust else (np.zeros(len(names), np.float32), SIGMA0)
+    x0, sigma0 = (robust_action, args.sigma) if from_robust else (np.zeros(len(names), np.float32), SIGMA0)
     try:
         for lo, hi in bins:
             name = f"{args.context}_{lo:g}_{hi:g}"
             kwargs = {**robust_kwargs, "randomize": {**randomize, args.context: [lo, hi]}}
             identity = {"env": args.env, "env_kwargs": kwargs, "episodes": args.episodes, "seed": 0}
-            if args.start == "robust":
+            if from_robust:
                 identity |= {"start": robust_action.tolist(), "sigma": args.sigma}
             store = ResultStore(out / name / "trials.jsonl", identity)
             # from the robust constant: what knowing the bin adds to it; from zero: best_constant.search's
