@@ -12,8 +12,10 @@ recovered, the push on the gait clock as the sweep puts it), with Table II's wei
 * **landing error**: the landed ankle's xy 50 ms after that contact against the step's final
   planned foothold, m;
 * **support error**: over the stance on the landed foot, while it lies flat, the distance between
-  the NMPC's support and the stance sole (ankle xy, sole height), p95 of the physics ticks, m; and
-  the fraction of the stance's contact ticks with the foot not flat (rolling over an edge);
+  the NMPC's support and the stance sole (ankle xy, sole height), p95 of the physics ticks, m; the
+  same at the NMPC's solves only (the first physics tick after each, the support the solve was
+  given: between solves the support, like every NMPC input, is the last solve's); and the fraction
+  of the stance's contact ticks with the foot not flat (rolling over an edge);
 * **reference discontinuity**: from lift-off on, the largest change of the swing ankle's reference
   over one IK period beyond its previous velocity's extrapolation, m (the velocity the whole-body
   QP is given: the reference's own, or the previous period's move);
@@ -55,6 +57,8 @@ def trace_episode(env_id: str, env_kwargs: dict, push: dict, seed: int, horizon:
     ik_ticks = sim.ik_ticks
     steps: list[dict] = []
     support_errors: dict[int, list[float]] = {}  # per step index: the stance's support errors (foot flat)
+    solve_errors: dict[int, list[float]] = {}  # the same at the first tick after each NMPC solve
+    last_solve = [None]
     rolled: dict[int, int] = {}  # per step index: stance ticks in contact but not flat
     state = {"index": sim.step_index, "ticks": 0, "limit": 0, "refs": [], "end": None,
              "duration": None, "foothold": None, "pending": []}
@@ -76,7 +80,8 @@ def trace_episode(env_id: str, env_kwargs: dict, push: dict, seed: int, horizon:
         return {"index": st["index"], "planned_end": st["end"], "duration": st["duration"],
                 "foothold": st["foothold"], "landing_side": OTHER[sim.stance_side(st["index"])],
                 "discontinuity_m": disc, "torque_limit_fraction": st["limit"] / max(st["ticks"], 1),
-                "support_error_p95_m": None, "contact_time": None, "landing_error_m": None}
+                "support_error_p95_m": None, "support_error_at_solves_p95_m": None, "contact_time": None,
+                "landing_error_m": None}
 
     def on_tick(s):
         nonlocal state
@@ -103,8 +108,13 @@ def trace_episode(env_id: str, env_kwargs: dict, push: dict, seed: int, horizon:
         a = s.data.site_xpos[ix.ankle_site[stance]]
         sole = s.data.site_xpos[ix.sole_site[stance]]
         real = np.array([a[0], a[1], sole[2]])
+        solved = s.plan.time != last_solve[0]
+        last_solve[0] = s.plan.time
         if s.landed(stance):  # the stance sole lies flat: its pose is the support's truth
-            support_errors.setdefault(s.step_index, []).append(float(np.linalg.norm(s.support - real)))
+            err = float(np.linalg.norm(s.support - real))
+            support_errors.setdefault(s.step_index, []).append(err)
+            if solved:
+                solve_errors.setdefault(s.step_index, []).append(err)
         elif s.in_contact(stance):
             rolled[s.step_index] = rolled.get(s.step_index, 0) + 1
         for rec in list(state["pending"]):  # steps ended, their landing foot not yet down and settled
@@ -127,6 +137,8 @@ def trace_episode(env_id: str, env_kwargs: dict, push: dict, seed: int, horizon:
     for rec in steps:  # step n landed the foot that stands in step n + 1
         e = support_errors.get(rec["index"] + 1)
         rec["support_error_p95_m"] = None if not e else float(np.percentile(e, 95))
+        e_solve = solve_errors.get(rec["index"] + 1)
+        rec["support_error_at_solves_p95_m"] = None if not e_solve else float(np.percentile(e_solve, 95))
         flat, tilted = len(e or ()), rolled.get(rec["index"] + 1, 0)
         rec["stance_not_flat_fraction"] = tilted / max(flat + tilted, 1)
     out = []
@@ -194,6 +206,7 @@ def aggregate(steps: list[dict], nominal: float, h: float) -> dict:
                             "p95": q([s["landing_error_m"] for s in landed], 95)},
         "support_error_p95_m": q([s["support_error_p95_m"] for s in steps], 95),
         "support_error_median_m": q([s["support_error_p95_m"] for s in steps], 50),
+        "support_error_at_solves_p95_m": q([s.get("support_error_at_solves_p95_m") for s in steps], 95),
         "discontinuity_max_m": q([s["discontinuity_m"] for s in steps], 100),
         "discontinuity_p95_m": q([s["discontinuity_m"] for s in steps], 95),
         "torque_limit_fraction_mean": float(np.mean([s["torque_limit_fraction"] for s in steps])) if steps else None,
