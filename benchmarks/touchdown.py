@@ -160,16 +160,17 @@ def episodes(summary: dict) -> list[tuple]:
     import gymnasium as gym
 
     import ipf_env  # noqa: F401
-    from tuning.sweep import SweepSpec
+    from tuning.controllers import load_controller
+    from tuning.sweep import SweepSpec, onset_times
 
     env_id, env_kwargs = summary["env"], dict(summary["env_kwargs"])
     directions = summary["directions_deg"]
     spec = SweepSpec(env_id, tuple(summary["forces_N"]), len(directions), summary["phases"], summary["seeds"]["base"],
                      base_onset=summary["base_onset_s"], duration=summary["push_duration_s"],
-                     env_kwargs=tuple(sorted(env_kwargs.items())), direction_offset_deg=summary["direction_offset_deg"])
+                     env_kwargs=tuple(sorted(env_kwargs.items())), direction_offset_deg=summary["direction_offset_deg"],
+                     onset_by=summary.get("onset_by", "clock"))
     env = gym.make(env_id, **env_kwargs)
-    sim = env.unwrapped.sim
-    T, start = sim.gait.step_duration, sim.gait_start
+    onsets = onset_times(env, load_controller("hand-tuned", env.action_space.shape[0], env_id), spec)
     env.close()
     best = list(summary["max_recoverable_force_N"]["per_direction"].values())  # in the directions' order
     out = []
@@ -180,7 +181,7 @@ def episodes(summary: dict) -> list[tuple]:
             for F in spec.forces:
                 if F <= 0.0 or F > per_phase[p] + 1e-9:
                     continue
-                push = {"time": start + spec.onset(p, T), "duration": spec.duration,
+                push = {"time": onsets[p], "duration": spec.duration,
                         "force": [F * math.cos(angle), F * math.sin(angle), 0.0]}
                 horizon = push["time"] + 1.5  # the steps of the recovery
                 out.append((env_id, env_kwargs, push, spec.seed + 1000 * d + p, horizon))

@@ -24,6 +24,8 @@ def sweep_identity(spec, controller: str) -> dict:
     ident = {k: (list(v) if isinstance(v, tuple) else v) for k, v in dataclasses.asdict(spec).items()}
     ident["env_kwargs"] = [list(kv) for kv in spec.env_kwargs]
     ident["controller"] = controller
+    if ident.get("onset_by") == "clock":  # the default, as the stores written before the field name it
+        del ident["onset_by"]
     return json.loads(json.dumps(ident))  # the form it takes once written
 
 

@@ -31,11 +31,11 @@ import gymnasium as gym
 from nmpc.exceptions import ConfigError
 
 from .cells import CellStore
-from .controllers import merge_controller_kwargs
+from .controllers import load_controller, merge_controller_kwargs
 from .episodes import HELD_OUT_SEED, evaluate_episodes
 from .executor import add_executor_arguments, make_executor
 from .report import plot_polar, plot_success_vs_force, save_summary, summarize, write_csv
-from .sweep import SweepSpec, parse_forces, sweep_cells
+from .sweep import ONSET_MODES, SweepSpec, onset_times, parse_forces, sweep_cells
 
 
 def add_sweep_arguments(parser: argparse.ArgumentParser) -> None:
@@ -49,6 +49,10 @@ def add_sweep_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--episodes", type=int, default=0,
                         help="episode mode: the fall rate over this many episodes of the env's distribution")
     parser.add_argument("--onset-base", type=float, default=2.0, help="first push onset on the gait clock (s after the gait starts), then spread over a gait cycle")
+    parser.add_argument("--onset-by", choices=ONSET_MODES, default="clock",
+                        help="clock: the onsets are times on the gait clock; step: the same fraction of the same "
+                             "step as on the nominal clock, in the env's own unpushed schedule (envs whose steps "
+                             "end at other times pushed at the same phase)")
     parser.add_argument("--direction-offset", type=float, default=0.0, help="rotate the directions by this, deg")
     parser.add_argument("--full-grid", action="store_true",
                         help="simulate every cell (for the success-vs-force curves); default: each (direction, onset) "
@@ -67,7 +71,7 @@ def spec_from_args(args) -> SweepSpec:
     seed = 0 if args.seed is None else args.seed
     return SweepSpec(args.env, parse_forces(args.forces), args.directions, args.phases, seed,
                      base_onset=args.onset_base, env_kwargs=tuple(sorted(kwargs.items())),
-                     direction_offset_deg=args.direction_offset)
+                     direction_offset_deg=args.direction_offset, onset_by=args.onset_by)
 
 
 def with_controller_kwargs(spec: SweepSpec, controller: str) -> SweepSpec:
@@ -88,9 +92,13 @@ def evaluate(controller: str, spec: SweepSpec, out: Path, workers: int = 2, prog
     summary = summarize(spec, outcome.success, controller, time.perf_counter() - start, outcome.simulated, full_grid)
     summary["episodes_reused"] = outcome.reused
     out.mkdir(parents=True, exist_ok=True)
-    save_summary(summary, out / "summary.json")
     env = gym.make(spec.env_id, **dict(spec.env_kwargs))
-    write_csv(spec, outcome.success, out / "results.csv", env.unwrapped.sim.gait.step_duration, outcome.simulated)
+    start_s = env.unwrapped.sim.gait_start
+    onsets = [t - start_s for t in onset_times(env, load_controller(controller, env.action_space.shape[0], spec.env_id),
+                                               spec)]
+    summary["onsets_s"] = onsets  # on the gait clock, each phase's
+    save_summary(summary, out / "summary.json")
+    write_csv(spec, outcome.success, out / "results.csv", onsets, outcome.simulated)
     env.close()
     plot_success_vs_force([summary], out / "success_vs_force.png")
     plot_polar([summary], out / "max_force_polar.png")

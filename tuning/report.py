@@ -43,6 +43,7 @@ def summarize(spec: SweepSpec, success: np.ndarray, controller: str, seconds: fl
         "push_duration_s": spec.duration,
         "direction_offset_deg": spec.direction_offset_deg,
         "base_onset_s": spec.base_onset,
+        "onset_by": spec.onset_by,
         "max_recoverable_force_N": {"overall": {"mean": float(mrf.mean()), "ci95": [lo, hi]}, "per_direction": per_dir},
         "success_rate": {"overall": float(success.mean()), "per_force": rates},
         "seeds": {"base": spec.seed, "episode_seed": "base + 1000 * direction_index + phase_index"},
@@ -53,9 +54,9 @@ def summarize(spec: SweepSpec, success: np.ndarray, controller: str, seconds: fl
     }
 
 
-def write_csv(spec: SweepSpec, success: np.ndarray, path: Path, step_duration: float,
+def write_csv(spec: SweepSpec, success: np.ndarray, path: Path, onsets: list[float],
               simulated: np.ndarray | None = None) -> None:
-    """One row per simulated episode."""
+    """One row per simulated episode; ``onsets``: each phase's onset on the gait clock, s."""
     with open(path, "w", newline="") as f:
         w = csv.writer(f)
         w.writerow(["force_N", "direction_deg", "phase_index", "onset_s", "seed", "success"])
@@ -64,7 +65,7 @@ def write_csv(spec: SweepSpec, success: np.ndarray, path: Path, step_duration: f
                 for p in range(spec.phases):
                     if simulated is not None and not simulated[fi, d, p]:
                         continue
-                    w.writerow([F, round(math.degrees(spec.direction(d)), 3), p, round(spec.onset(p, step_duration), 4),
+                    w.writerow([F, round(math.degrees(spec.direction(d)), 3), p, round(onsets[p], 4),
                                 spec.seed + 1000 * d + p, int(success[fi, d, p])])
 
 

@@ -18,6 +18,7 @@ import numpy as np
 from tqdm.auto import tqdm
 
 import ipf_env  # noqa: F401  (registers the environments)
+from nmpc.exceptions import ConfigError
 
 
 @dataclass(frozen=True)
@@ -31,6 +32,9 @@ class SweepSpec:
     duration: float = 0.1
     env_kwargs: tuple = ()
     direction_offset_deg: float = 0.0
+    #: clock: the onsets are times on the gait clock; step: the same step and fraction of it as on
+    #: the nominal clock, in the env's own unpushed schedule (:func:`onset_times`)
+    onset_by: str = "clock"
 
     def cells(self) -> list[tuple[int, int, int]]:
         return [(f, d, p) for d in range(self.directions) for p in range(self.phases) for f in range(len(self.forces))]
@@ -41,6 +45,42 @@ class SweepSpec:
     def onset(self, p: int, step_duration: float) -> float:
         """Onsets on the gait clock (s after the gait starts), spread over one gait cycle (two steps)."""
         return self.base_onset + 2.0 * step_duration * p / self.phases
+
+
+#: The onset modes (``--onset-by``).
+ONSET_MODES = ("clock", "step")
+
+
+def onset_times(env, controller, spec: SweepSpec) -> list[float]:
+    """Each phase's push onset, s of simulation time.
+
+    ``onset_by = "clock"``: the gait start plus :meth:`SweepSpec.onset`. ``"step"``: the nominal
+    onset ``t`` on the gait clock is step ``k = floor(t / T)`` at fraction ``(t - k T) / T``; the push
+    comes at that fraction of step ``k`` as the env steps unpushed (the controller acting), from the
+    step's start (the previous step's end, or the gait start) to its end. Two envs whose steps end
+    at different times (a swing that lands earlier, a gait that runs faster) are then pushed at the
+    same phase of the same step, not at the same time."""
+    sim = env.unwrapped.sim
+    T = sim.gait.step_duration
+    nominal = [spec.onset(p, T) for p in range(spec.phases)]
+    if spec.onset_by == "clock":
+        return [sim.gait_start + t for t in nominal]
+    if spec.onset_by != "step":
+        raise ConfigError(f"onset_by {spec.onset_by!r}: expected one of {ONSET_MODES}")
+    last = max(int(math.floor(t / T + 1e-9)) for t in nominal)
+    obs, _ = env.reset(seed=spec.seed, options={"pushes": []})
+    while len(sim.steps) < last + 1:
+        obs, _, term, trunc, info = env.step(controller.act(obs))
+        if term or trunc:
+            raise ConfigError(f"onset_by step: the unpushed episode ended at {info['time']:.2f} s after "
+                              f"{len(sim.steps)} steps, before step {last} that the onsets need")
+    ends = [float(st["t_end"]) for st in sim.steps]
+    out = []
+    for t in nominal:
+        k = int(math.floor(t / T + 1e-9))
+        start = sim.gait_start if k == 0 else ends[k - 1]
+        out.append(start + (t / T - k) * (ends[k] - start))
+    return out
 
 
 def parse_forces(text: str) -> tuple[float, ...]:
@@ -65,6 +105,8 @@ def run_episode(env, controller, push: dict, seed: int) -> tuple[bool, float]:
 
 #: Per worker process: (env, controller) per (env id, kwargs, controller), built once.
 _EPISODE_CACHE: dict = {}
+#: Per worker process: the onsets of each (env, kwargs, controller, onset mode, base, phases).
+_ONSET_CACHE: dict = {}
 
 
 def run_cell(spec: SweepSpec, controller_spec: str, f: int, d: int, p: int) -> tuple[bool, float]:
@@ -77,14 +119,13 @@ def run_cell(spec: SweepSpec, controller_spec: str, f: int, d: int, p: int) -> t
         env = gym.make(spec.env_id, **dict(spec.env_kwargs))
         _EPISODE_CACHE[key] = (env, load_controller(controller_spec, env.action_space.shape[0], spec.env_id))
     env, controller = _EPISODE_CACHE[key]
-    sim = env.unwrapped.sim
-    T = sim.gait.step_duration
+    onsets = _ONSET_CACHE.get((key, spec.onset_by, spec.base_onset, spec.phases))
+    if onsets is None:  # on the gait clock (COMAN's servos start with a weight shift, the QP and the IPF
+        # plants at once), or at the same phase of the same step (onset_by step)
+        onsets = _ONSET_CACHE[(key, spec.onset_by, spec.base_onset, spec.phases)] = onset_times(env, controller, spec)
     angle = spec.direction(d)
     F = spec.forces[f]
-    # on the gait clock: the same phase of the same step on every plant (COMAN's servos start with a
-    # weight shift, the QP and the IPF plants at once)
-    push = {"time": sim.gait_start + spec.onset(p, T), "duration": spec.duration,
-            "force": [F * math.cos(angle), F * math.sin(angle), 0.0]}
+    push = {"time": onsets[p], "duration": spec.duration, "force": [F * math.cos(angle), F * math.sin(angle), 0.0]}
     return run_episode(env, controller, push, spec.seed + 1000 * d + p)
 
 
