@@ -62,12 +62,15 @@ def label_runs(summaries: list[dict]) -> None:
     differ in them (the same sweep on two plants, or with two NMPC configs: ``--summaries``)."""
     ids = {s["env"] for s in summaries}
     kwargs = {json.dumps(s["env_kwargs"], sort_keys=True) for s in summaries}
+    modes = {s.get("onset_by", "clock") for s in summaries}  # (summaries before the field: clock)
     for s in summaries:
         label = s["controller"]
         if len(ids) > 1:
             label += f" on {s['env'].split('/')[-1]}"
         if len(kwargs) > 1 and s["env_kwargs"]:
             label += " (" + ", ".join(f"{k}={v}" for k, v in sorted(s["env_kwargs"].items())) + ")"
+        if len(modes) > 1:  # pushed at other times: paired by step phase or by clock, not both
+            label += f" [onsets by {s.get('onset_by', 'clock')}]"
         s["label"] = label
 
 

@@ -67,3 +67,15 @@ def test_an_unknown_onset_mode_is_refused_and_clock_keeps_the_old_identity():
     # the default leaves the identity of the sweeps stored before the field (they resume)
     assert "onset_by" not in sweep_identity(spec("clock"), "hand-tuned")
     assert sweep_identity(spec("step"), "hand-tuned")["onset_by"] == "step"
+
+
+def test_compare_names_the_onset_mode_where_the_runs_differ_in_it():
+    from tuning.compare import label_runs
+
+    runs = [{"env": ENV, "env_kwargs": {}, "controller": "hand-tuned"},  # written before the field: clock
+            {"env": ENV, "env_kwargs": {}, "controller": "hand-tuned", "onset_by": "step"}]
+    label_runs(runs)
+    assert [r["label"] for r in runs] == ["hand-tuned [onsets by clock]", "hand-tuned [onsets by step]"]
+    same = [{"env": ENV, "env_kwargs": {}, "controller": "hand-tuned", "onset_by": "step"}]
+    label_runs(same)
+    assert same[0]["label"] == "hand-tuned"
