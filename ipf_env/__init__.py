@@ -18,7 +18,7 @@ from ipf_env.core.scenario import Scenario, load_scenario  # noqa: E402
 __all__ = ["Push", "Scenario", "load_scenario", "ENV_IDS"]
 __version__ = "0.8.0"
 
-#: Registered environment ids (episodes of 6 s at the default 20 Hz replanning).
+#: Registered environment ids (episodes of episode_duration, 6 s: 120 steps at the default 20 Hz replanning).
 ENV_IDS = {
     "ipf_env/IPFPush-v0": ("ipf_env.envs.push_recovery:IPFPushEnv", {}),
     # point feet need larger weight changes (the shipped schedulers use 10^[-2, 2])
@@ -31,4 +31,7 @@ ENV_IDS = {
 }
 for _id, (_entry, _kwargs) in ENV_IDS.items():
     if _id not in registry:
-        register(id=_id, entry_point=_entry, kwargs=_kwargs, max_episode_steps=120)
+        # no TimeLimit: the env truncates its episodes itself after episode_duration, whatever the
+        # replan period (a registered max_episode_steps of 120 ended a 0.025 s replan's episodes at
+        # 3 s and an episode_duration of 9 s at 6 s, without a word)
+        register(id=_id, entry_point=_entry, kwargs=_kwargs)

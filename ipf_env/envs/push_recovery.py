@@ -10,8 +10,9 @@ timing_log_range)`` (``u = 1``: the nominal duration unless the plan fails by me
 caps the step's duration at ``T + u (T - min_duration)`` (``u = -1``: end it as soon as the
 shortest step allows, never before the next replan). Pushes are
 drawn from ``self.np_random`` at reset (or given as a fixed list); the episode terminates
-when the robot falls and is truncated after ``episode_duration`` (6 s: the registered
-``max_episode_steps`` = 120 at the default 20 Hz replanning).
+when the robot falls and is truncated after ``episode_duration`` (6 s: 120 steps at the default
+20 Hz replanning), by the env itself: the ids are registered without a ``TimeLimit``, so another
+``replan_period`` or ``episode_duration`` keeps its whole episode.
 
 Observation (float32, every entry clipped to ``[-OBS_BOUND, OBS_BOUND]``)::
 
@@ -215,7 +216,7 @@ class PushRecoveryEnv(gym.Env):
         }
         reward = float(sum(terms.values()))
         obs = self._observation(st)
-        # truncated at episode_duration (6 s = the registered max_episode_steps at 20 Hz)
+        # truncated at episode_duration (6 s: 120 steps at 20 Hz), whatever the replan period
         return obs, reward, bool(fell), bool(out_of_time and not fell), self._info(reward, terms, episode_end)
 
     def _observation(self, st=None) -> np.ndarray:

@@ -42,7 +42,23 @@ def test_make_without_import():
     """The module:id form imports ipf_env itself."""
     env = gym.make("ipf_env:ipf_env/IPFPush-v0")
     assert env.unwrapped.dt == pytest.approx(0.05)
-    assert env.spec.max_episode_steps == 120
+    assert env.spec.max_episode_steps is None  # the env truncates itself (test_episode_length_follows_the_config)
+
+
+def test_episode_length_follows_the_config():
+    """Truncation after episode_duration in simulated time, whatever the replan period: 120 steps
+    of 0.05 s, 240 of 0.025 s, 180 of 0.05 s for 9 s (a registered TimeLimit of 120 steps used to end
+    the last two at 3 s and 6 s)."""
+    for kwargs, steps in (({}, 120), ({"replan_period": 0.025}, 240), ({"episode_duration": 9.0}, 180)):
+        env = gym.make("ipf_env/IPFPush-v0", push_force_range=(0.0, 0.0), **kwargs)
+        env.reset(seed=0)
+        n, done = 0, False
+        while not done:
+            _, _, term, trunc, info = env.step(np.zeros(env.action_space.shape, np.float32))
+            n += 1
+            done = term or trunc
+        assert (n, trunc, term) == (steps, True, False)
+        assert info["time"] == pytest.approx(kwargs.get("episode_duration", 6.0))
 
 
 def run_episode(env, seed: int, actions: np.ndarray):
