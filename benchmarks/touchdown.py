@@ -58,7 +58,7 @@ def trace_episode(env_id: str, env_kwargs: dict, push: dict, seed: int, horizon:
     steps: list[dict] = []
     support_errors: dict[int, list[float]] = {}  # per step index: the stance's support errors (foot flat)
     solve_errors: dict[int, list[float]] = {}  # the same at the first tick after each NMPC solve
-    last_solve = [None]
+    last_solve = None  # the time of the plan seen at the previous tick
     rolled: dict[int, int] = {}  # per step index: stance ticks in contact but not flat
     state = {"index": sim.step_index, "ticks": 0, "limit": 0, "refs": [], "end": None,
              "duration": None, "foothold": None, "pending": []}
@@ -84,7 +84,7 @@ def trace_episode(env_id: str, env_kwargs: dict, push: dict, seed: int, horizon:
                 "landing_error_m": None}
 
     def on_tick(s):
-        nonlocal state
+        nonlocal state, last_solve
         if s.tick < 0 or s.plan is None:
             return
         if s.step_index != state["index"]:  # the step just ended
@@ -108,8 +108,8 @@ def trace_episode(env_id: str, env_kwargs: dict, push: dict, seed: int, horizon:
         a = s.data.site_xpos[ix.ankle_site[stance]]
         sole = s.data.site_xpos[ix.sole_site[stance]]
         real = np.array([a[0], a[1], sole[2]])
-        solved = s.plan.time != last_solve[0]
-        last_solve[0] = s.plan.time
+        solved = s.plan.time != last_solve
+        last_solve = s.plan.time
         if s.landed(stance):  # the stance sole lies flat: its pose is the support's truth
             err = float(np.linalg.norm(s.support - real))
             support_errors.setdefault(s.step_index, []).append(err)

@@ -67,20 +67,16 @@ def onset_times(env, controller, spec: SweepSpec) -> list[float]:
         return [sim.gait_start + t for t in nominal]
     if spec.onset_by != "step":
         raise ConfigError(f"onset_by {spec.onset_by!r}: expected one of {ONSET_MODES}")
-    last = max(int(math.floor(t / T + 1e-9)) for t in nominal)
+    steps = [int(math.floor(t / T + 1e-9)) for t in nominal]
     obs, _ = env.reset(seed=spec.seed, options={"pushes": []})
-    while len(sim.steps) < last + 1:
+    while len(sim.steps) <= max(steps):
         obs, _, term, trunc, info = env.step(controller.act(obs))
         if term or trunc:
             raise ConfigError(f"onset_by step: the unpushed episode ended at {info['time']:.2f} s after "
-                              f"{len(sim.steps)} steps, before step {last} that the onsets need")
+                              f"{len(sim.steps)} steps, before step {max(steps)} that the onsets need")
     ends = [float(st["t_end"]) for st in sim.steps]
-    out = []
-    for t in nominal:
-        k = int(math.floor(t / T + 1e-9))
-        start = sim.gait_start if k == 0 else ends[k - 1]
-        out.append(start + (t / T - k) * (ends[k] - start))
-    return out
+    starts = [sim.gait_start] + ends[:-1]
+    return [starts[k] + (t / T - k) * (ends[k] - starts[k]) for t, k in zip(nominal, steps)]
 
 
 def parse_forces(text: str) -> tuple[float, ...]:
@@ -105,7 +101,7 @@ def run_episode(env, controller, push: dict, seed: int) -> tuple[bool, float]:
 
 #: Per worker process: (env, controller) per (env id, kwargs, controller), built once.
 _EPISODE_CACHE: dict = {}
-#: Per worker process: the onsets of each (env, kwargs, controller, onset mode, base, phases).
+#: Per worker process: the onsets of each (env, kwargs, controller, onset mode, base, phases, seed).
 _ONSET_CACHE: dict = {}
 
 
@@ -119,10 +115,11 @@ def run_cell(spec: SweepSpec, controller_spec: str, f: int, d: int, p: int) -> t
         env = gym.make(spec.env_id, **dict(spec.env_kwargs))
         _EPISODE_CACHE[key] = (env, load_controller(controller_spec, env.action_space.shape[0], spec.env_id))
     env, controller = _EPISODE_CACHE[key]
-    onsets = _ONSET_CACHE.get((key, spec.onset_by, spec.base_onset, spec.phases))
-    if onsets is None:  # on the gait clock (COMAN's servos start with a weight shift, the QP and the IPF
-        # plants at once), or at the same phase of the same step (onset_by step)
-        onsets = _ONSET_CACHE[(key, spec.onset_by, spec.base_onset, spec.phases)] = onset_times(env, controller, spec)
+    onset_key = (key, spec.onset_by, spec.base_onset, spec.phases, spec.seed)
+    if onset_key not in _ONSET_CACHE:  # on the gait clock (COMAN's servos start with a weight shift, the QP
+        # and the IPF plants at once), or at the same phase of the same step (onset_by step)
+        _ONSET_CACHE[onset_key] = onset_times(env, controller, spec)
+    onsets = _ONSET_CACHE[onset_key]
     angle = spec.direction(d)
     F = spec.forces[f]
     push = {"time": onsets[p], "duration": spec.duration, "force": [F * math.cos(angle), F * math.sin(angle), 0.0]}
