@@ -7,8 +7,11 @@ Over the pushed episodes of a push-recovery sweep (``tuning.evaluate``'s ``summa
 grid, seed and env kwargs; every force of each (direction, onset) condition up to the largest it
 recovered, the push on the gait clock as the sweep puts it), with Table II's weights, per step:
 
-* **lateness**: the swing foot's first flat contact on an upward surface (after half its swing)
-  minus the step's planned end (the clock's end at the step's last tick), s;
+* **lateness**: the swing foot's first flat contact on an upward surface once it may land (the
+  simulation's own rule: ``min_swing_fraction`` of its swing passed, with clock landing
+  ``landing_phase``), seen at every physics tick while its step runs and after it, minus the step's
+  planned end (the clock's end at the step's last tick), s; ``touch_lateness_s`` the same for its
+  first contact of any kind (a heel or a toe, before it rolls flat);
 * **landing error**: the landed ankle's xy 50 ms after that contact against the step's final
   planned foothold, m;
 * **support error**: over the stance on the landed foot, while it lies flat, the distance between
@@ -22,7 +25,8 @@ recovered, the push on the gait clock as the sweep puts it), with Table II's wei
 * **torque-limit fraction**: the fraction of the step's physics ticks with a leg actuator at its
   torque limit.
 
-A step is *re-timed* when its planned duration differs from the nominal T by more than one physics
+Each step also records ``ended_s``, when the simulation ended it (on its landing, or
+``max_lateness`` after the planned end without one). A step is *re-timed* when its planned duration differs from the nominal T by more than one physics
 tick. Writes ``touchdown.json`` (every step, and the aggregates per timing mode) and
 ``touchdown.png``.
 """
@@ -61,7 +65,7 @@ def trace_episode(env_id: str, env_kwargs: dict, push: dict, seed: int, horizon:
     last_solve = None  # the time of the plan seen at the previous tick
     rolled: dict[int, int] = {}  # per step index: stance ticks in contact but not flat
     state = {"index": sim.step_index, "ticks": 0, "limit": 0, "refs": [], "end": None,
-             "duration": None, "foothold": None, "pending": []}
+             "duration": None, "foothold": None, "contact": None, "touch": None, "pending": []}
 
     def swing_reference():
         if sim.contact_landing and sim.lifted:
@@ -77,10 +81,12 @@ def trace_episode(env_id: str, env_kwargs: dict, push: dict, seed: int, horizon:
             if v0 is None:  # the QP's velocity: the previous period's move
                 v0 = (refs[k][0] - refs[k - 1][0]) / (ik_ticks * sim.h)
             disc = max(disc, float(np.max(np.abs(p1 - (p0 + v0 * ik_ticks * sim.h)))))
-        return {"index": st["index"], "planned_end": st["end"], "duration": st["duration"],
+        ended = next((r["t_end"] for r in reversed(sim.steps) if r["index"] == st["index"]), None)
+        return {"index": st["index"], "planned_end": st["end"], "duration": st["duration"], "ended_s": ended,
                 "foothold": st["foothold"], "landing_side": OTHER[sim.stance_side(st["index"])],
                 "discontinuity_m": disc, "torque_limit_fraction": st["limit"] / max(st["ticks"], 1),
-                "support_error_p95_m": None, "support_error_at_solves_p95_m": None, "contact_time": None,
+                "support_error_p95_m": None, "support_error_at_solves_p95_m": None, "contact_time": st["contact"],
+                "touch_time": st["touch"],
                 "landing_error_m": None}
 
     def on_tick(s):
@@ -92,7 +98,8 @@ def trace_episode(env_id: str, env_kwargs: dict, push: dict, seed: int, horizon:
             steps.append(record)
             state["pending"].append(record)
             state = {"index": s.step_index, "ticks": 0, "limit": 0, "refs": [], "end": None,
-                     "duration": None, "foothold": None, "pending": state["pending"]}
+                     "duration": None, "foothold": None, "contact": None, "touch": None,
+                     "pending": state["pending"]}
         state["ticks"] += 1
         force = s.data.actuator_force[leg_act]
         if np.any((force <= limits[:, 0] * 0.999) | (force >= limits[:, 1] * 0.999)):
@@ -105,6 +112,15 @@ def trace_episode(env_id: str, env_kwargs: dict, push: dict, seed: int, horizon:
         state["duration"] = s.clock.duration
         state["foothold"] = s.plan.footholds[0, :2].copy()
         stance = s.stance_side(s.step_index)
+        # the swing foot's first flat contact while its step still runs (the simulation checks for
+        # the touchdown once per IK period, after this tick: the tick that ends a step on its
+        # landing is seen here, before the step index moves on, and the landed foot may roll off
+        # flat at the next tick)
+        if state["contact"] is None and s.swing_may_land():
+            if state["touch"] is None and s.stands_on(OTHER[stance]):
+                state["touch"] = s.time
+            if s.landed(OTHER[stance]):
+                state["contact"] = s.time
         a = s.data.site_xpos[ix.ankle_site[stance]]
         sole = s.data.site_xpos[ix.sole_site[stance]]
         real = np.array([a[0], a[1], sole[2]])
@@ -120,6 +136,8 @@ def trace_episode(env_id: str, env_kwargs: dict, push: dict, seed: int, horizon:
         for rec in list(state["pending"]):  # steps ended, their landing foot not yet down and settled
             side = rec["landing_side"]
             if rec["contact_time"] is None:
+                if rec["touch_time"] is None and s.stands_on(side):
+                    rec["touch_time"] = s.time
                 if s.landed(side):
                     rec["contact_time"] = s.time
             elif s.time >= rec["contact_time"] + SETTLE - 1e-9:
@@ -145,6 +163,7 @@ def trace_episode(env_id: str, env_kwargs: dict, push: dict, seed: int, horizon:
     for rec in steps:
         rec = {k: (v.tolist() if isinstance(v, np.ndarray) else v) for k, v in rec.items() if not k.startswith("_")}
         rec["lateness_s"] = None if rec["contact_time"] is None else rec["contact_time"] - rec["planned_end"]
+        rec["touch_lateness_s"] = None if rec["touch_time"] is None else rec["touch_time"] - rec["planned_end"]
         rec["push"] = push
         out.append(rec)
     return out
@@ -200,6 +219,8 @@ def aggregate(steps: list[dict], nominal: float, h: float) -> dict:
     return {
         "steps": len(steps), "landed": len(landed), "retimed": len(retimed),
         "retimed_contact_within_20ms": None if not late else float(np.mean(np.array(late) <= 0.020 + 1e-9)),
+        "retimed_touch_within_20ms": None if not retimed else float(np.mean(
+            [t is not None and t <= 0.020 + 1e-9 for t in (s.get("touch_lateness_s") for s in retimed)])),
         "contact_within_20ms": float(np.mean(np.array([s["lateness_s"] for s in landed]) <= 0.020 + 1e-9))
         if landed else None,
         "lateness_s": {"median": q([s["lateness_s"] for s in landed], 50), "p95": q([s["lateness_s"] for s in landed], 95)},

@@ -8,6 +8,7 @@ import math
 import pytest
 
 from benchmarks.touchdown import aggregate, trace_episode
+from ipf_env.core.tracking_config import TrackingConfig
 
 
 def step(duration, lateness, landing=0.004, support=0.003, at_solves=0.002, disc=0.001):
@@ -19,11 +20,14 @@ def step(duration, lateness, landing=0.004, support=0.003, at_solves=0.002, disc
 def test_aggregate_counts_retimed_steps_and_their_lateness():
     h, T = 0.005, 0.8
     steps = [step(0.8, -0.005), step(0.8 + h, 0.0),  # nominal: within one tick of T
-             step(0.6, 0.010), step(0.5, 0.030), step(0.45, 0.020),  # re-timed: two of three on time
+             # re-timed: two of three on time; the late one touched (a heel, say) on time, one not at all
+             {**step(0.6, 0.010), "touch_lateness_s": 0.0}, {**step(0.5, 0.030), "touch_lateness_s": 0.015},
+             {**step(0.45, 0.020), "touch_lateness_s": None},
              {**step(0.7, None), "landing_error_m": None}]  # never landed
     agg = aggregate(steps, T, h)
     assert (agg["steps"], agg["landed"], agg["retimed"]) == (6, 5, 3)
     assert agg["retimed_contact_within_20ms"] == pytest.approx(2 / 3)
+    assert agg["retimed_touch_within_20ms"] == pytest.approx(2 / 3)
     assert agg["contact_within_20ms"] == pytest.approx(4 / 5)
     assert agg["discontinuity_max_m"] == pytest.approx(0.001)
     assert agg["support_error_at_solves_p95_m"] == pytest.approx(0.002)
@@ -46,3 +50,26 @@ def test_support_error_tells_a_support_in_the_air_from_the_landed_sole():
         solves[env_id] = max(at)
     assert ticks["ipf_env/ComanPush-v0"] > 0.04 and ticks["ipf_env/ComanPush-v1"] < 0.02
     assert solves["ipf_env/ComanPush-v1"] < 2.0 * math.sqrt(3.0) * 1e-3 + 1e-3
+
+
+@pytest.mark.slow
+def test_lateness_is_the_landing_that_ended_the_step():
+    """A step that the simulation ends on its landing (checked once per IK period) has its first
+    flat contact within that period, even when the landed foot rolls off flat at the next tick.
+    The traced push (220 N forwards at 2.0 s, the recommended adaptive timing): the re-timed step 2
+    is planned to end at 2.275 s and lands flat at 2.295 s (20 ms late, traced tick by tick); its
+    foot then rocks on an edge until 2.380 s, which the benchmark took for the contact when it
+    looked for one only once the step had ended."""
+    push = {"time": 2.0, "duration": 0.1, "force": [220.0, 0.0, 0.0]}
+    kwargs = {"nmpc": "finite_feet_timing", "tracking": {"freeze_fraction": 0.9}}
+    steps = trace_episode("ipf_env/ComanPush-v1", kwargs, push, 1, 3.5)
+    tc = TrackingConfig()  # the env's IK period and max_lateness are the defaults
+    ik_period, max_lateness = tc.ik_period, tc.max_lateness
+    on_landing = [s for s in steps if s["ended_s"] is not None and s["contact_time"] is not None
+                  and s["ended_s"] < s["planned_end"] + max_lateness - 1e-9]
+    assert len(on_landing) >= 4
+    for s in on_landing:
+        assert s["ended_s"] - ik_period - 1e-9 <= s["contact_time"] <= s["ended_s"] + 1e-9
+        assert s["touch_time"] <= s["contact_time"]  # a flat contact is a contact
+    cut = next(s for s in steps if s["index"] == 2)
+    assert cut["planned_end"] == pytest.approx(2.275) and cut["lateness_s"] == pytest.approx(0.020)
