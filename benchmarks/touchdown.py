@@ -5,7 +5,8 @@
 
 Over the pushed episodes of a push-recovery sweep (``tuning.evaluate``'s ``summary.json``: its
 grid, seed and env kwargs; every force of each (direction, onset) condition up to the largest it
-recovered, the push on the gait clock as the sweep puts it), with Table II's weights, per step:
+recovered, the push on the gait clock as the sweep puts it; with ``--episodes-of SUMMARY`` every
+mode runs that sweep's episodes instead, like with like), with Table II's weights, per step:
 
 * **lateness**: the swing foot's first flat contact on an upward surface once it may land (the
   simulation's own rule: ``min_swing_fraction`` of its swing passed, with clock landing
@@ -173,9 +174,11 @@ def _trace(args) -> list[dict]:
     return trace_episode(*args)
 
 
-def episodes(summary: dict) -> list[tuple]:
+def episodes(summary: dict, grid: dict | None = None) -> list[tuple]:
     """The sweep's pushed episodes up to each condition's largest recovered push (its env, kwargs,
-    grid and seeds as ``tuning.evaluate`` wrote them)."""
+    grid and seeds as ``tuning.evaluate`` wrote them). ``grid``: another sweep's summary whose
+    conditions, seeds and largest recovered pushes are used instead, run with ``summary``'s env and
+    kwargs (two configurations on the same episodes)."""
     import gymnasium as gym
 
     import ipf_env  # noqa: F401
@@ -183,15 +186,16 @@ def episodes(summary: dict) -> list[tuple]:
     from tuning.sweep import SweepSpec, onset_times
 
     env_id, env_kwargs = summary["env"], dict(summary["env_kwargs"])
-    directions = summary["directions_deg"]
-    spec = SweepSpec(env_id, tuple(summary["forces_N"]), len(directions), summary["phases"], summary["seeds"]["base"],
-                     base_onset=summary["base_onset_s"], duration=summary["push_duration_s"],
-                     env_kwargs=tuple(sorted(env_kwargs.items())), direction_offset_deg=summary["direction_offset_deg"],
-                     onset_by=summary.get("onset_by", "clock"))
+    g = summary if grid is None else grid
+    directions = g["directions_deg"]
+    spec = SweepSpec(env_id, tuple(g["forces_N"]), len(directions), g["phases"], g["seeds"]["base"],
+                     base_onset=g["base_onset_s"], duration=g["push_duration_s"],
+                     env_kwargs=tuple(sorted(env_kwargs.items())), direction_offset_deg=g["direction_offset_deg"],
+                     onset_by=g.get("onset_by", "clock"))
     env = gym.make(env_id, **env_kwargs)
     onsets = onset_times(env, load_controller("hand-tuned", env.action_space.shape[0], env_id), spec)
     env.close()
-    best = list(summary["max_recoverable_force_N"]["per_direction"].values())  # in the directions' order
+    best = list(g["max_recoverable_force_N"]["per_direction"].values())  # in the directions' order
     out = []
     for d in range(len(directions)):
         per_phase = best[d]["per_phase"]
@@ -264,9 +268,14 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--fixed", required=True, help="summary.json of the fixed-timing sweep (Table II)")
     parser.add_argument("--adaptive", help="summary.json of the adaptive-timing sweep (e.g. nmpc finite_feet_timing)")
+    parser.add_argument("--episodes-of", metavar="SUMMARY",
+                        help="run every mode on this sweep's pushed episodes (its conditions, seeds and largest "
+                             "recovered pushes), each with its own env kwargs: like with like (default: each "
+                             "mode on its own sweep's)")
     parser.add_argument("--out", required=True)
     parser.add_argument("--workers", type=int, default=2)
     args = parser.parse_args(argv)
+    grid = json.loads(Path(args.episodes_of).read_text()) if args.episodes_of else None
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     runs = {"fixed": args.fixed}
@@ -280,7 +289,7 @@ def main(argv: list[str] | None = None) -> int:
     env_ids = set()
     for mode, path in runs.items():
         summary = json.loads(Path(path).read_text())
-        eps = episodes(summary)
+        eps = episodes(summary, grid)
         env_ids.add(summary["env"])
         kwargs = dict(summary["env_kwargs"])
         with ProcessPoolExecutor(args.workers) as pool:
@@ -291,7 +300,8 @@ def main(argv: list[str] | None = None) -> int:
         env.close()
         results[mode] = {"episodes": len(eps), "aggregate": aggregate(steps, nominal, h), "steps": steps}
         print(mode, json.dumps(results[mode]["aggregate"]), flush=True)
-    (out / "touchdown.json").write_text(json.dumps({"env": sorted(env_ids), **results}, indent=1))
+    (out / "touchdown.json").write_text(json.dumps({"env": sorted(env_ids), "episodes_of": args.episodes_of,
+                                                    **results}, indent=1))
     plot(results, out / "touchdown.png")
     print(f"wrote {out}/touchdown.json, touchdown.png")
     return 0

@@ -73,3 +73,28 @@ def test_lateness_is_the_landing_that_ended_the_step():
         assert s["touch_time"] <= s["contact_time"]  # a flat contact is a contact
     cut = next(s for s in steps if s["index"] == 2)
     assert cut["planned_end"] == pytest.approx(2.275) and cut["lateness_s"] == pytest.approx(0.020)
+
+
+def summary(env_kwargs, best, offset=0.0):
+    """A two-direction, one-phase sweep summary as ``tuning.evaluate`` writes it."""
+    return {"env": "ipf_env/ComanPush-v1", "env_kwargs": env_kwargs, "forces_N": [0.0, 10.0, 20.0, 30.0],
+            "directions_deg": [offset, offset + 180.0], "phases": 1, "push_duration_s": 0.1,
+            "direction_offset_deg": offset, "base_onset_s": 2.0, "seeds": {"base": 7},
+            "max_recoverable_force_N": {"per_direction": {str(offset): {"per_phase": [best[0]]},
+                                                         str(offset + 180.0): {"per_phase": [best[1]]}}}}
+
+
+def test_episodes_of_another_sweep_are_its_pushes_with_this_sweeps_kwargs():
+    """``--episodes-of``: the other sweep's conditions, seeds and largest pushes, this sweep's env
+    kwargs; by default each sweep's own."""
+    from benchmarks.touchdown import episodes
+
+    mine = summary({"nmpc": "finite_feet_timing"}, (30.0, 10.0))
+    other = summary({}, (20.0, 0.0), offset=90.0)
+    own = episodes(mine)
+    assert [(round(e[2]["force"][0]), round(e[2]["force"][1]), e[3]) for e in own] == \
+        [(10, 0, 7), (20, 0, 7), (30, 0, 7), (-10, 0, 1007)]
+    shared = episodes(mine, other)
+    assert all(e[1] == {"nmpc": "finite_feet_timing"} for e in shared)
+    assert [(round(e[2]["force"][0]), round(e[2]["force"][1]), e[3]) for e in shared] == [(0, 10, 7), (0, 20, 7)]
+    assert {e[2]["time"] for e in own} == {e[2]["time"] for e in shared}  # the clock's onset, 2.0 s after the start
