@@ -40,8 +40,8 @@ from typing import NamedTuple
 import mujoco
 import numpy as np
 
+from ipf_env.coman.edge_contact import edge_corners, roll_flat
 from ipf_env.coman.model import OTHER
-from ipf_env.coman.partial_foothold import edge_corners, roll_flat
 from ipf_env.coman.qp_pieces import (
     assemble,
     centroidal_force_task,
@@ -277,8 +277,8 @@ class WholeBodyQP:
                  target, vel_ref, acc_ref, np.asarray(cop, dtype=float) if use_cop else self._zero3, use_cop,
                  swing in feet, np.asarray(q_posture, dtype=float), self.act_qpos, self.act_dof,
                  self._posture_weight, self._q_range, self._q_limited, self.tau_lim, self._prm)
-        if self.c.partial_foothold and not self.point_feet:
-            self._partial_footholds(d, qp, layout, feet)
+        if self.c.edge_contact != "hold" and not self.point_feet:
+            self._edge_contacts(d, qp, layout, feet)
         x = qp.solve(self.c.solver)
         if x is None:
             self.failures += 1
@@ -288,9 +288,9 @@ class WholeBodyQP:
         self.last_qdd = x[:self.nv]
         return layout.T.dot(x) + layout.t  # (dot: the same BLAS gemv as @, less dispatch)
 
-    def _partial_footholds(self, d, qp: WholeBodyProblem, layout: _Layout, feet: tuple[str, ...]) -> None:
-        """``partial_foothold``: a contact foot on an edge carries forces only there and is rolled flat
-        about it (:mod:`ipf_env.coman.partial_foothold`). :attr:`last_edges`: per such foot of this
+    def _edge_contacts(self, d, qp: WholeBodyProblem, layout: _Layout, feet: tuple[str, ...]) -> None:
+        """``edge_contact`` ``roll`` / ``partial``: a contact foot on an edge is rolled flat about it
+        (``partial``: and carries forces only there; :mod:`ipf_env.coman.edge_contact`). :attr:`last_edges`: per such foot of this
         solve, its side, the index of its first corner force, the mask of its touching corners, the
         accelerations asked of it (its sole centre's, then its angular one) and the sole centre."""
         c = self.c
@@ -299,14 +299,14 @@ class WholeBodyQP:
             g = self.box[side]
             normal = d.geom_xmat[g, 2::3]  # the box's z axis in the world: the sole's normal
             points = self.contact_points(d, side)
-            touching = edge_corners(points, normal, c.partial_tilt, c.partial_tolerance)
+            touching = edge_corners(points, normal, c.edge_tilt, c.edge_tolerance)
             if touching is None:
                 continue
             omega = self._Jf[6 * i + 3:6 * i + 6] @ d.qvel
             row = qp.n + int(layout.rows_at[1]) + 6 * i
             held = qp.upper[row:row + 6].copy()  # -Jdot qd: the foot held still
             roll_flat(qp.lower, qp.upper, self.nv + 12 * i, row, touching, points, self._origins[i], normal, omega,
-                      c.kp_level, c.kd_level)
+                      c.kp_level, c.kd_level, c.edge_contact == "partial")
             self.last_edges.append((side, self.nv + 12 * i, touching, qp.upper[row:row + 6] - held,
                                     self._origins[i].copy()))
 

@@ -57,14 +57,14 @@ class WBCConfig(BaseModel):
                                          "dynamics cancel; 1: all (a robot whose damping is less than the model's "
                                          "is then driven with negative damping), 0: none, as TSID and IHMC's "
                                          "inverse dynamics, which leave the damping to dissipate")
-    partial_foothold: bool = Field(
-        False, description="box feet: a contact foot on an edge (its sole tilted beyond partial_tilt) carries "
-                           "forces only at the corners within partial_tolerance of its lowest and is rolled flat "
-                           "about them (ipf_env.coman.partial_foothold); False: held as it is, forces at all corners")
-    partial_tilt: float = Field(0.03, gt=0.0, le=0.5, description="partial_foothold: sole tilt (the normal's larger "
-                                                                  "horizontal component) beyond which a foot is on an edge")
-    partial_tolerance: float = Field(0.003, gt=0.0, le=0.05, description="partial_foothold: m above the lowest "
-                                                                         "corner within which a corner touches")
+    edge_contact: Literal["hold", "roll", "partial"] = Field(
+        "hold", description="box feet: a contact foot on an edge (its sole tilted beyond edge_tilt): hold: held at "
+                            "its tilt; roll: rolled flat about its corners within edge_tolerance of the lowest; "
+                            "partial: rolled, and only those corners carry force (ipf_env.coman.edge_contact)")
+    edge_tilt: float = Field(0.03, gt=0.0, le=0.5, description="edge_contact: sole tilt (the normal's larger "
+                                                               "horizontal component) beyond which a foot is on an edge")
+    edge_tolerance: float = Field(0.003, gt=0.0, le=0.05, description="edge_contact: m above the lowest corner "
+                                                                      "within which a corner touches")
     solver: str = Field("daqp", description="qpsolvers backend")
     contacts: Literal["stance", "measured"] = Field(
         "measured", description="stance: the scheduled stance foot is the one contact; measured: the feet that "

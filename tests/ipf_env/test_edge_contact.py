@@ -1,4 +1,4 @@
-"""A box foot on an edge (``tracking.wbc.partial_foothold``): the corners that touch, the roll
+"""A box foot on an edge (``tracking.wbc.edge_contact``): the corners that touch, the roll
 about them, and the whole-body QP's solution checked with MuJoCo's own Jacobians."""
 
 from __future__ import annotations
@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 import ipf_env.coman.wbc as wbc_module
-from ipf_env.coman.partial_foothold import edge_corners, roll_flat
+from ipf_env.coman.edge_contact import edge_corners, roll_flat
 
 
 def tilted_sole(theta: float, half=(0.1, 0.05)):
@@ -35,7 +35,8 @@ def test_edge_corners_are_the_lowest_of_a_tilted_sole_and_none_when_flat():
     assert edge_corners(flat, np.array([0.0, 0.0, 1.0]), 0.03, 0.003) is None
 
 
-def test_roll_flat_turns_the_sole_down_about_its_edge_and_frees_no_corner_in_the_air():
+@pytest.mark.parametrize("unload", [False, True])
+def test_roll_flat_turns_the_sole_down_about_its_edge(unload):
     theta, kp, kd = 0.1, 400.0, 40.0
     R, points, centre = tilted_sole(theta)
     normal = R[:, 2]
@@ -44,9 +45,10 @@ def test_roll_flat_turns_the_sole_down_about_its_edge_and_frees_no_corner_in_the
     lower, upper = np.full(n_x + rows, -1e30), np.full(n_x + rows, 1e30)
     lower[n_x:] = upper[n_x:] = 0.5  # -Jdot qd, the rows' targets before
     omega = np.array([0.0, 0.2, 0.0])
-    roll_flat(lower, upper, 0, n_x, mask, points, centre, normal, omega, kp, kd)
-    # normal forces of the two corners in the air bounded to 0, the others untouched
-    assert upper[[8, 11]].tolist() == [0.0, 0.0] and upper[[2, 5]].tolist() == [1e30, 1e30]
+    roll_flat(lower, upper, 0, n_x, mask, points, centre, normal, omega, kp, kd, unload)
+    # partial: the normal forces of the two corners in the air bounded to 0, the others untouched
+    assert upper[[8, 11]].tolist() == ([0.0, 0.0] if unload else [1e30, 1e30])
+    assert upper[[2, 5]].tolist() == [1e30, 1e30] and np.all(upper[:n_x][[0, 1, 3, 4, 6, 7, 9, 10]] == 1e30)
     # closed form: the rotation from the sole normal to the vertical is -theta about y
     dw = np.array([0.0, -kp * math.sin(theta) - kd * 0.2, 0.0])
     np.testing.assert_allclose(upper[n_x + 3:] - 0.5, dw, atol=1e-12)
@@ -58,11 +60,11 @@ def test_roll_flat_turns_the_sole_down_about_its_edge_and_frees_no_corner_in_the
 
 
 @pytest.mark.slow
-def test_the_qp_rolls_an_edge_foot_flat_with_no_force_in_the_air():
-    """The traced 270 N forward push with ``partial_foothold``: every solve that found a foot on an
-    edge returned zero normal force at its corners in the air, and joint accelerations under which
-    the foot (MuJoCo's Jacobian and its derivative at the sole centre) turns and moves as the roll
-    asks."""
+@pytest.mark.parametrize("mode", ["roll", "partial"])
+def test_the_qp_rolls_an_edge_foot_flat(mode):
+    """The traced 270 N forward push: every solve that found a foot on an edge returned joint
+    accelerations under which the foot (MuJoCo's Jacobian and its derivative at the sole centre)
+    turns and moves as the roll asks; with ``partial``, zero normal force at its corners in the air."""
     import gymnasium as gym
 
     import ipf_env  # noqa: F401
@@ -84,12 +86,13 @@ def test_the_qp_rolls_an_edge_foot_flat_with_no_force_in_the_air():
             np.testing.assert_allclose(Jp @ qdd + dJp @ qd, target[:3], atol=1e-6)
             np.testing.assert_allclose(Jr @ qdd + dJr @ qd, target[3:], atol=1e-6)
             fz = self._x[force_start + 2:force_start + 12:3]
-            assert np.all(np.abs(fz[~touching]) < 1e-6)  # DAQP's tolerance
+            if mode == "partial":
+                assert np.all(np.abs(fz[~touching]) < 1e-6)  # DAQP's tolerance
             checked.append(fz[touching].sum())
         return tau
 
     env = gym.make("ipf_env/ComanPush-v1", nmpc="finite_feet_timing",
-                   tracking={"freeze_fraction": 0.9, "wbc": {"partial_foothold": True}})
+                   tracking={"freeze_fraction": 0.9, "wbc": {"edge_contact": mode}})
     env.reset(seed=1, options={"pushes": [{"time": 2.0, "duration": 0.1, "force": [270.0, 0.0, 0.0]}]})
     sim = env.unwrapped.sim
     wbc_module.WholeBodyQP.torques = torques
