@@ -290,9 +290,10 @@ class WholeBodyQP:
 
     def _edge_contacts(self, d, qp: WholeBodyProblem, layout: _Layout, feet: tuple[str, ...]) -> None:
         """``edge_contact`` ``roll`` / ``partial``: a contact foot on an edge is rolled flat about it
-        (``partial``: and carries forces only there; :mod:`ipf_env.coman.edge_contact`). :attr:`last_edges`: per such foot of this
-        solve, its side, the index of its first corner force, the mask of its touching corners, the
-        accelerations asked of it (its sole centre's, then its angular one) and the sole centre."""
+        (``partial``: and carries forces only there; :mod:`ipf_env.coman.edge_contact`).
+        :attr:`last_edges`: per such foot of this solve, its side, the index of its first corner
+        force, the mask of its touching corners, the accelerations asked of it (its sole centre's,
+        then its angular one) and the sole centre."""
         c = self.c
         self.last_edges = []
         for i, side in enumerate(feet):
