@@ -27,8 +27,8 @@ mode runs that sweep's episodes instead, like with like), with Table II's weight
   torque limit.
 
 Each step also records ``ended_s``, when the simulation ended it (on its landing, or
-``max_lateness`` after the planned end without one). A step is *re-timed* when its planned duration differs from the nominal T by more than one physics
-tick. Writes ``touchdown.json`` (every step, and the aggregates per timing mode) and
+``max_lateness`` after the planned end without one). A step is *re-timed* when its planned
+duration differs from the nominal T by more than one physics tick. Writes ``touchdown.json`` (every step, and the aggregates per timing mode) and
 ``touchdown.png``.
 """
 
@@ -66,7 +66,7 @@ def trace_episode(env_id: str, env_kwargs: dict, push: dict, seed: int, horizon:
     last_solve = None  # the time of the plan seen at the previous tick
     rolled: dict[int, int] = {}  # per step index: stance ticks in contact but not flat
     state = {"index": sim.step_index, "ticks": 0, "limit": 0, "refs": [], "end": None,
-             "duration": None, "foothold": None, "contact": None, "touch": None, "pending": []}
+             "duration": None, "foothold": None, "contact_time": None, "touch_time": None, "pending": []}
 
     def swing_reference():
         if sim.contact_landing and sim.lifted:
@@ -86,9 +86,15 @@ def trace_episode(env_id: str, env_kwargs: dict, push: dict, seed: int, horizon:
         return {"index": st["index"], "planned_end": st["end"], "duration": st["duration"], "ended_s": ended,
                 "foothold": st["foothold"], "landing_side": OTHER[sim.stance_side(st["index"])],
                 "discontinuity_m": disc, "torque_limit_fraction": st["limit"] / max(st["ticks"], 1),
-                "support_error_p95_m": None, "support_error_at_solves_p95_m": None, "contact_time": st["contact"],
-                "touch_time": st["touch"],
-                "landing_error_m": None}
+                "support_error_p95_m": None, "support_error_at_solves_p95_m": None,
+                "contact_time": st["contact_time"], "touch_time": st["touch_time"], "landing_error_m": None}
+
+    def watch_landing(rec, s, side):
+        """Record the foot's first contact of any kind and its first flat contact, once each."""
+        if rec["touch_time"] is None and s.stands_on(side):
+            rec["touch_time"] = s.time
+        if s.landed(side):
+            rec["contact_time"] = s.time
 
     def on_tick(s):
         nonlocal state, last_solve
@@ -99,7 +105,7 @@ def trace_episode(env_id: str, env_kwargs: dict, push: dict, seed: int, horizon:
             steps.append(record)
             state["pending"].append(record)
             state = {"index": s.step_index, "ticks": 0, "limit": 0, "refs": [], "end": None,
-                     "duration": None, "foothold": None, "contact": None, "touch": None,
+                     "duration": None, "foothold": None, "contact_time": None, "touch_time": None,
                      "pending": state["pending"]}
         state["ticks"] += 1
         force = s.data.actuator_force[leg_act]
@@ -117,11 +123,8 @@ def trace_episode(env_id: str, env_kwargs: dict, push: dict, seed: int, horizon:
         # the touchdown once per IK period, after this tick: the tick that ends a step on its
         # landing is seen here, before the step index moves on, and the landed foot may roll off
         # flat at the next tick)
-        if state["contact"] is None and s.swing_may_land():
-            if state["touch"] is None and s.stands_on(OTHER[stance]):
-                state["touch"] = s.time
-            if s.landed(OTHER[stance]):
-                state["contact"] = s.time
+        if state["contact_time"] is None and s.swing_may_land():
+            watch_landing(state, s, OTHER[stance])
         a = s.data.site_xpos[ix.ankle_site[stance]]
         sole = s.data.site_xpos[ix.sole_site[stance]]
         real = np.array([a[0], a[1], sole[2]])
@@ -137,10 +140,7 @@ def trace_episode(env_id: str, env_kwargs: dict, push: dict, seed: int, horizon:
         for rec in list(state["pending"]):  # steps ended, their landing foot not yet down and settled
             side = rec["landing_side"]
             if rec["contact_time"] is None:
-                if rec["touch_time"] is None and s.stands_on(side):
-                    rec["touch_time"] = s.time
-                if s.landed(side):
-                    rec["contact_time"] = s.time
+                watch_landing(rec, s, side)
             elif s.time >= rec["contact_time"] + SETTLE - 1e-9:
                 p = s.data.site_xpos[ix.ankle_site[side]]
                 rec["landing_error_m"] = float(np.hypot(p[0] - rec["foothold"][0], p[1] - rec["foothold"][1]))

@@ -38,8 +38,9 @@ def edge_corners(points: np.ndarray, normal: np.ndarray, tilt: float, tolerance:
 
 def roll_flat(lower: np.ndarray, upper: np.ndarray, force_start: int, row: int, touching: np.ndarray,
               points: np.ndarray, centre: np.ndarray, normal: np.ndarray, omega: np.ndarray,
-              kp: float, kd: float, unload_raised: bool) -> None:
-    """Edit one contact foot's part of the QP (see the module docstring) in place.
+              kp: float, kd: float, unload_raised: bool) -> tuple[np.ndarray, np.ndarray]:
+    """Edit one contact foot's part of the QP (see the module docstring) in place; returns the
+    accelerations it now asks of the foot: its sole centre's ``dv`` and its angular ``dw``.
 
     ``lower``, ``upper``: DAQP's bounds (variables first, then rows); ``force_start``: the index of
     the foot's first corner force in x (3 per corner, the normal last); ``row``: the index in
@@ -57,3 +58,4 @@ def roll_flat(lower: np.ndarray, upper: np.ndarray, force_start: int, row: int, 
     for j in range(3):
         lower[row + j] = upper[row + j] = upper[row + j] + dv[j]
         lower[row + 3 + j] = upper[row + 3 + j] = upper[row + 3 + j] + dw[j]
+    return dv, dw

@@ -304,12 +304,10 @@ class WholeBodyQP:
             if touching is None:
                 continue
             omega = self._Jf[6 * i + 3:6 * i + 6] @ d.qvel
-            row = qp.n + int(layout.rows_at[1]) + 6 * i
-            held = qp.upper[row:row + 6].copy()  # -Jdot qd: the foot held still
-            roll_flat(qp.lower, qp.upper, self.nv + 12 * i, row, touching, points, self._origins[i], normal, omega,
-                      c.kp_level, c.kd_level, c.edge_contact == "partial")
-            self.last_edges.append((side, self.nv + 12 * i, touching, qp.upper[row:row + 6] - held,
-                                    self._origins[i].copy()))
+            force_start, row = self.nv + 12 * i, qp.n + int(layout.rows_at[1]) + 6 * i
+            dv, dw = roll_flat(qp.lower, qp.upper, force_start, row, touching, points, self._origins[i], normal, omega,
+                               c.kp_level, c.kd_level, c.edge_contact == "partial")
+            self.last_edges.append((side, force_start, touching, np.concatenate([dv, dw]), self._origins[i].copy()))
 
     @property
     def last_force(self) -> np.ndarray:
