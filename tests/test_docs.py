@@ -56,3 +56,17 @@ def test_the_reports_have_an_index_of_every_report():
     for report in (DOCS / "reports").glob("*.md"):
         if report.name != "README.md":
             assert f"({report.name})" in index, f"{report.name} is not in docs/reports/README.md"
+
+
+def test_every_relative_link_resolves():
+    root = DOCS.parent
+    pages = [root / "README.md", root / "CHANGELOG.md", *DOCS.glob("*.md"), *(DOCS / "reports").glob("*.md")]
+    broken = []
+    for page in pages:
+        for target in re.findall(r"\]\(([^)\s]+)\)", page.read_text()):
+            if re.match(r"[a-z]+:", target) or target.startswith("#"):
+                continue
+            path = (page.parent / target.split("#")[0]).resolve()
+            if not path.exists():
+                broken.append(f"{page.relative_to(root)} -> {target}")
+    assert not broken, "links to nothing: " + "; ".join(broken)
