@@ -146,7 +146,8 @@ class ComanSimulation:
         self.swing_gen = SwingGenerator(SwingParameters(
             lift=tc.lift, settle_fraction=tc.settle_fraction, freeze_fraction=tc.freeze_fraction,
             land_early=tc.land_early, touchdown_velocity=tc.touchdown_velocity, max_depth=tc.max_depth,
-            max_acceleration=tc.swing_max_acceleration))
+            max_acceleration=tc.swing_max_acceleration,
+            descent_max_acceleration=tc.descent_max_acceleration))
         self.lateness_ticks = int(round(tc.max_lateness / self.h))
         #: tracking.leg_momentum: the swing leg's predicted reaction, the NMPC's CoP offset, else None
         self.leg_momentum = self._leg_momentum() if tc.leg_momentum else None

@@ -14,7 +14,10 @@ last part of the swing lands where it aims. Vertically it rises to ``lift`` abov
 its start and landing heights over the first ``rise_fraction`` of the swing, stays there, and
 descends to reach the ground ``land_early`` s before the step's planned end with a downward
 velocity ``touchdown_velocity``; it then keeps descending at that velocity, at most ``max_depth``
-below the ground, until the foot touches down (the simulation ends the step on contact).
+below the ground, until the foot touches down (the simulation ends the step on contact). A
+foothold move during the descent arrives by the landing time, or, with
+``descent_max_acceleration``, no faster than that bound allows: the foot lands on time, short of a
+late move, rather than the reference stepping.
 
 Times are absolute (s); positions are the ankle's, in the world frame.
 """
@@ -79,6 +82,7 @@ class SwingParameters:
     touchdown_velocity: float = 0.3  # m/s downward at the ground, and after it until contact
     max_depth: float = 0.02  # m below the ground the reference descends to at most
     max_acceleration: float = 30.0  # m/s^2 a re-planned rest-to-rest move may peak at (bounds a late cut)
+    descent_max_acceleration: float | None = None  # m/s^2 a foothold move in the descent may peak at
 
 
 class SwingGenerator:
@@ -136,7 +140,11 @@ class SwingGenerator:
         # than the acceleration bound allows from here (a late cut or move arrives late)
         t_xy = max(t_end - prm.settle_fraction * swing, t + self._least_time(float(np.hypot(*(target[:2] - pos[:2])))))
         if self._t_land is not None:
-            t_xy = min(t_xy, max(self._t_land, t))
+            t_arrive = self._t_land
+            if prm.descent_max_acceleration is not None:  # a move in the descent may arrive after the landing
+                d = float(np.hypot(*(target[:2] - pos[:2])))
+                t_arrive = max(t_arrive, t + self._least_time(d, prm.descent_max_acceleration))
+            t_xy = min(t_xy, max(t_arrive, t))
         if t_xy > t + 1e-9:
             self._xy = tuple(Quintic.fit(t, t_xy - t, float(pos[k]), float(vel[k]), float(acc[k]), float(target[k]))
                              for k in range(2))
@@ -194,8 +202,8 @@ class SwingGenerator:
         ``max_acceleration``, plus ``land_early``, s."""
         return 2.0 * self._least_time(self.p.lift) + self.p.land_early
 
-    def _least_time(self, distance: float) -> float:
-        """The shortest rest-to-rest quintic over ``distance`` within ``max_acceleration``
-        (its peak acceleration is ``10 / sqrt(3) d / T^2``)."""
-        return math.sqrt(10.0 / math.sqrt(3.0) * distance / self.p.max_acceleration)
+    def _least_time(self, distance: float, acceleration: float | None = None) -> float:
+        """The shortest rest-to-rest quintic over ``distance`` within ``acceleration`` (default
+        ``max_acceleration``; its peak acceleration is ``10 / sqrt(3) d / T^2``)."""
+        return math.sqrt(10.0 / math.sqrt(3.0) * distance / (acceleration or self.p.max_acceleration))
 

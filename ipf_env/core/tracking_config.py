@@ -120,6 +120,10 @@ class TrackingConfig(BaseModel):
     swing_max_acceleration: float = Field(
         30.0, gt=0.0, le=500.0, description="landing: contact: m/s^2 a re-planned move may peak at: a late re-timing or "
                                             "foothold change lands later rather than faster")
+    descent_max_acceleration: float | None = Field(
+        None, gt=0.0, le=1000.0, description="landing: contact: m/s^2 a foothold move during the descent may peak "
+                                             "at (the x, y arrival may pass the landing time); None: it arrives by "
+                                             "the landing time, however fast")
     leg_momentum: bool = Field(
         False, description="landing: contact: the swing leg's angular momentum rate about the CoM, predicted from "
                            "its swing reference, goes to the NMPC as a CoP offset over its horizon "

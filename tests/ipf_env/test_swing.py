@@ -27,9 +27,10 @@ def test_quintic_meets_its_boundary_conditions_and_its_derivatives_are_finite_di
     assert q(1.5) == pytest.approx((0.35 + 0.2 * 0.1, 0.2, 0.0), abs=1e-9)
 
 
-def run(events, t_lift=0.16, t_end=0.8, start=(0.0, 0.07, 0.08), target=(0.1, 0.07, 0.08), until=None):
+def run(events, t_lift=0.16, t_end=0.8, start=(0.0, 0.07, 0.08), target=(0.1, 0.07, 0.08), until=None,
+        params=None):
     """Plan every IK period; ``events``: {time: (t_end, target)} changes. Samples at every period."""
-    gen = SwingGenerator(SwingParameters())
+    gen = SwingGenerator(params or SwingParameters())
     gen.start(t_lift, np.array(start))
     target = np.array(target)
     out = []
@@ -70,6 +71,27 @@ def test_a_retiming_and_a_moved_foothold_never_step_the_reference():
         assert dp < 5e-3 and dv < SwingParameters().max_acceleration * DT * 1.2, (dp, dv)
     landed = [t for t, p, _, _ in moved if t > 0.3 and p[2] <= 0.08 + 1e-9]
     assert 0.55 - 0.02 < landed[0] <= 0.7
+
+
+def test_a_foothold_move_in_the_descent_is_bounded_by_descent_max_acceleration():
+    """The descent is planned to land at 0.78 s; the step is then lengthened to 0.9 s (its freeze
+    comes later, its landing time stays) and at 0.76 s the foothold moves 4 cm sideways. Arriving
+    by the landing time takes a 20 mm step of the reference in one IK period (the touchdown
+    benchmark's 25 mm); with ``descent_max_acceleration`` 100 m/s^2 the reference moves at most
+    0.5 a h^2 (5 mm) beyond its velocity, lands on time short of the new foothold, and gets there
+    later, at the rest-to-rest bound's time."""
+    events = {0.70: (0.9, (0.1, 0.07, 0.08)), 0.76: (0.9, (0.1, 0.11, 0.08))}
+    free = run(events, params=SwingParameters(freeze_fraction=0.9), until=0.9)[1]
+    assert largest_discontinuity(free)[0] > 0.015
+    prm = SwingParameters(freeze_fraction=0.9, descent_max_acceleration=100.0)
+    gen, bounded, _, _ = run(events, params=prm, until=0.9)
+    assert largest_discontinuity(bounded)[0] < 0.5 * 100.0 * DT**2
+    at = {round(t, 9): p for t, p, _, _ in bounded}
+    assert gen.landing_time == pytest.approx(0.78)
+    assert at[0.78][2] == pytest.approx(0.08, abs=1e-9) and 0.07 < at[0.78][1] < 0.1  # on time, short
+    arrive = 0.76 + np.sqrt(10.0 / np.sqrt(3.0) * 0.04 / 100.0)
+    later = [t for t, p, _, _ in bounded if abs(p[1] - 0.11) < 1e-6]
+    assert arrive - DT < later[0] <= arrive + 2 * DT
 
 
 def test_the_foot_lands_on_its_target_with_the_set_velocity_then_keeps_descending():
