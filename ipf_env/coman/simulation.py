@@ -143,6 +143,9 @@ class ComanSimulation:
         tc = self.tracking
         #: tracking.landing = contact: the re-planned swing, touchdown by contact, the support measured
         self.contact_landing = tc.landing == "contact"
+        if tc.descent_max_acceleration is not None and not self.contact_landing:
+            raise ConfigError(f"tracking.descent_max_acceleration = {tc.descent_max_acceleration} acts on the "
+                              f"re-planned swing of tracking.landing = 'contact', got landing = {tc.landing!r}")
         self.swing_gen = SwingGenerator(SwingParameters(
             lift=tc.lift, settle_fraction=tc.settle_fraction, freeze_fraction=tc.freeze_fraction,
             land_early=tc.land_early, touchdown_velocity=tc.touchdown_velocity, max_depth=tc.max_depth,

@@ -136,3 +136,14 @@ def test_a_new_swing_starts_free_of_the_last_one():
     assert not gen.frozen and gen.landing_time is None
     gen.plan(0.96, 1.6, np.array([0.0, -0.07, 0.08]))
     assert gen.target == pytest.approx([0.0, -0.07, 0.08])
+
+
+def test_descent_max_acceleration_needs_contact_landing():
+    from ipf_env.coman.simulation import ComanSimulation
+    from ipf_env.core.scenario import load_scenario
+    from nmpc.exceptions import ConfigError
+
+    sc = load_scenario("coman_step_in_place")
+    sc = sc.updated(tracking={**sc.tracking_options(), "landing": "clock", "descent_max_acceleration": 100.0})
+    with pytest.raises(ConfigError, match="descent_max_acceleration = 100.0 .*landing = 'clock'"):
+        ComanSimulation(sc, record=False)
