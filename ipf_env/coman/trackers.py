@@ -188,7 +188,7 @@ class QPTracker:
         else:
             target, swing_vel, swing_acc = sim.ankle_target[swing], None, None
         tau = self.qp.torques(d, stance, swing, pos, vel, acc, target, sim.ik_ticks * sim.h,
-                              sim.tracker.q_target, touching, cop, swing_vel, swing_acc)
+                              sim.tracker.q_target, touching, cop, swing_vel, swing_acc, sim.ankle_target[stance])
         if tau is None:
             tau, qdd = self._tau.copy(), self._no_qdd
         else:

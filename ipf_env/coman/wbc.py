@@ -43,6 +43,7 @@ import numpy as np
 from ipf_env.coman.edge_contact import edge_corners, roll_flat
 from ipf_env.coman.model import OTHER
 from ipf_env.coman.qp_pieces import (
+    add_task,
     assemble,
     centroidal_force_task,
     friction_pyramids,
@@ -207,7 +208,7 @@ class WholeBodyQP:
 
     def torques(self, d, stance: str, swing: str, ref_pos, ref_vel, ref_acc, swing_target, dt: float,
                 q_posture, touching: tuple[str, ...] | None = None, cop=None, swing_vel=None,
-                swing_acc=None) -> np.ndarray | None:
+                swing_acc=None, stance_target=None) -> np.ndarray | None:
         """Joint torques (per actuator) for the current state ``d``, or None if the QP fails.
 
         ``d`` must hold the position- and velocity-dependent quantities of its state (after
@@ -215,7 +216,8 @@ class WholeBodyQP:
         ``contacts: measured``); ``cop``: the plan's CoP in the world (3,), the target of the box
         feet's CoP task (ignored for point feet); ``swing_vel``, ``swing_acc``: the swing ankle's
         reference velocity and acceleration at this instant (None: the velocity is the target's move
-        over one IK period ``dt``, held until the next, and no acceleration). The joint accelerations
+        over one IK period ``dt``, held until the next, and no acceleration); ``stance_target``: where
+        the stance ankle landed (``lifted_stance: pose``). The joint accelerations
         of the solution (all ``nv``) are left in :attr:`last_qdd`.
 
         Here the MuJoCo quantities go into preallocated buffers; the compiled
@@ -279,6 +281,8 @@ class WholeBodyQP:
                  self._posture_weight, self._q_range, self._q_limited, self.tau_lim, self._prm)
         if self.c.edge_contact != "hold" and not self.point_feet:
             self._edge_contacts(d, qp, layout, feet)
+        if self.c.lifted_stance == "pose" and stance_target is not None and not self.point_feet and stance not in feet:
+            self._stance_back(d, qp, stance, stance_target)
         x = qp.solve(self.c.solver)
         if x is None:
             self.failures += 1
@@ -287,6 +291,19 @@ class WholeBodyQP:
         self._n_stance_points = (1 if self.point_feet else 4) if feet and feet[0] == stance else 0
         self.last_qdd = x[:self.nv]
         return layout.T.dot(x) + layout.t  # (dot: the same BLAS gemv as @, less dispatch)
+
+    def _stance_back(self, d, qp: WholeBodyProblem, stance: str, target) -> None:
+        """``lifted_stance: pose``: the stance ankle, out of contact, back to ``target`` (where it
+        landed) at rest: ``J qdd + Jdot qd = kp (target - p) - kd J qd``, the swing task's gains and
+        weight."""
+        c, nv = self.c, self.nv
+        J, dJ = np.zeros((3, nv)), np.zeros((3, nv))
+        p = self._ankle[stance]
+        mujoco.mj_jac(self.m, d, J, None, p, self.foot_body[stance])
+        mujoco.mj_jacDot(self.m, d, dJ, None, p, self.foot_body[stance])
+        qd = d.qvel
+        b = c.kp_swing * (np.asarray(target, dtype=float) - p) - c.kd_swing * (J @ qd) - dJ @ qd
+        add_task(qp.P, qp.q, J, b, np.full(3, c.w_swing), 0, nv)
 
     def _edge_contacts(self, d, qp: WholeBodyProblem, layout: _Layout, feet: tuple[str, ...]) -> None:
         """``edge_contact`` ``roll`` / ``partial``: a contact foot on an edge is rolled flat about it

@@ -65,6 +65,10 @@ class WBCConfig(BaseModel):
                                                                "horizontal component) beyond which a foot is on an edge")
     edge_tolerance: float = Field(0.003, gt=0.0, le=0.05, description="edge_contact: m above the lowest corner "
                                                                       "within which a corner touches")
+    lifted_stance: Literal["level", "pose"] = Field(
+        "level", description="box feet, contacts: measured: a stance foot out of contact (a bounce): level: its sole "
+                             "kept level; pose: its ankle also driven back to where it landed (the swing task's "
+                             "gains and weight)")
     solver: str = Field("daqp", description="qpsolvers backend")
     contacts: Literal["stance", "measured"] = Field(
         "measured", description="stance: the scheduled stance foot is the one contact; measured: the feet that "
