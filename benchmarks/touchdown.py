@@ -65,8 +65,13 @@ def trace_episode(env_id: str, env_kwargs: dict, push: dict, seed: int, horizon:
     solve_errors: dict[int, list[float]] = {}  # the same at the first tick after each NMPC solve
     last_solve = None  # the time of the plan seen at the previous tick
     rolled: dict[int, int] = {}  # per step index: stance ticks in contact but not flat
-    state = {"index": sim.step_index, "ticks": 0, "limit": 0, "refs": [], "end": None,
-             "duration": None, "foothold": None, "contact_time": None, "touch_time": None, "pending": []}
+
+    def step_state(index: int, pending: list) -> dict:
+        """What is gathered over one running step (``pending``: the ended steps still settling)."""
+        return {"index": index, "ticks": 0, "limit": 0, "refs": [], "end": None, "duration": None,
+                "foothold": None, "contact_time": None, "touch_time": None, "pending": pending}
+
+    state = step_state(sim.step_index, [])
 
     def swing_reference():
         if sim.contact_landing and sim.lifted:
@@ -104,9 +109,7 @@ def trace_episode(env_id: str, env_kwargs: dict, push: dict, seed: int, horizon:
             record = close_step(state)
             steps.append(record)
             state["pending"].append(record)
-            state = {"index": s.step_index, "ticks": 0, "limit": 0, "refs": [], "end": None,
-                     "duration": None, "foothold": None, "contact_time": None, "touch_time": None,
-                     "pending": state["pending"]}
+            state = step_state(s.step_index, state["pending"])
         state["ticks"] += 1
         force = s.data.actuator_force[leg_act]
         if np.any((force <= limits[:, 0] * 0.999) | (force >= limits[:, 1] * 0.999)):

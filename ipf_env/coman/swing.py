@@ -138,11 +138,11 @@ class SwingGenerator:
         target = self.target
         # x, y: to the target, arriving settle_fraction of the swing before its end, but no sooner
         # than the acceleration bound allows from here (a late cut or move arrives late)
-        t_xy = max(t_end - prm.settle_fraction * swing, t + self._least_time(float(np.hypot(*(target[:2] - pos[:2])))))
+        d = float(np.hypot(*(target[:2] - pos[:2])))
+        t_xy = max(t_end - prm.settle_fraction * swing, t + self._least_time(d))
         if self._t_land is not None:
             t_arrive = self._t_land
             if prm.descent_max_acceleration is not None:  # a move in the descent may arrive after the landing
-                d = float(np.hypot(*(target[:2] - pos[:2])))
                 t_arrive = max(t_arrive, t + self._least_time(d, prm.descent_max_acceleration))
             t_xy = min(t_xy, max(t_arrive, t))
         if t_xy > t + 1e-9:
@@ -205,5 +205,6 @@ class SwingGenerator:
     def _least_time(self, distance: float, acceleration: float | None = None) -> float:
         """The shortest rest-to-rest quintic over ``distance`` within ``acceleration`` (default
         ``max_acceleration``; its peak acceleration is ``10 / sqrt(3) d / T^2``)."""
-        return math.sqrt(10.0 / math.sqrt(3.0) * distance / (acceleration or self.p.max_acceleration))
+        a = self.p.max_acceleration if acceleration is None else acceleration
+        return math.sqrt(10.0 / math.sqrt(3.0) * distance / a)
 

@@ -131,6 +131,7 @@ class WholeBodyQP:
         self._n_stance_points = 0
         self.last_qdd = np.zeros(nv)
         self.last_edges: list[tuple] = []
+        self._stance_J, self._stance_dJ = np.zeros((3, nv)), np.zeros((3, nv))  # lifted_stance: pose
 
     def reset(self) -> None:
         """Forget the swing reference and the failure count (a new episode)."""
@@ -296,14 +297,13 @@ class WholeBodyQP:
         """``lifted_stance: pose``: the stance ankle, out of contact, back to ``target`` (where it
         landed) at rest: ``J qdd + Jdot qd = kp (target - p) - kd J qd``, the swing task's gains and
         weight."""
-        c, nv = self.c, self.nv
-        J, dJ = np.zeros((3, nv)), np.zeros((3, nv))
+        c, J, dJ = self.c, self._stance_J, self._stance_dJ
         p = self._ankle[stance]
         mujoco.mj_jac(self.m, d, J, None, p, self.foot_body[stance])
         mujoco.mj_jacDot(self.m, d, dJ, None, p, self.foot_body[stance])
         qd = d.qvel
         b = c.kp_swing * (np.asarray(target, dtype=float) - p) - c.kd_swing * (J @ qd) - dJ @ qd
-        add_task(qp.P, qp.q, J, b, np.full(3, c.w_swing), 0, nv)
+        add_task(qp.P, qp.q, J, b, np.full(3, c.w_swing), 0, self.nv)
 
     def _edge_contacts(self, d, qp: WholeBodyProblem, layout: _Layout, feet: tuple[str, ...]) -> None:
         """``edge_contact`` ``roll`` / ``partial``: a contact foot on an edge is rolled flat about it
